@@ -1,0 +1,166 @@
+"""The modulated dynamical system of the paper (section 2.2, eq 8-14; SPEC 3).
+
+The computation runs in the Rust core (``reachrl._core``); this module holds
+the typed, documented Python face of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from ._arrays import Float, as_array
+
+Mode = Literal["ds", "modulation"]
+ContactModel = Literal["slide", "freeze"]
+
+
+def gamma(t: float, duration: float) -> float:
+    """Weight of the modulation at time ``t`` (eq 11): ``((T - t) / T)^2``.
+
+    1 at the start, 0 at the end; times outside ``[0, T]`` are clamped.
+    """
+    return _core.gamma(float(t), float(duration))
+
+
+def joint_limit_factor(q: float, qmin: float, qmax: float) -> float:
+    """The joint-limit factor ``L`` (eq 13-14).
+
+    ``1 - |artanh(1.52 (q - qmean) / (qmax - qmin))|^10`` inside the limits
+    (1 at the centre, about 0.037 at a limit), 0 outside.
+    """
+    return _core.joint_limit_factor(float(q), float(qmin), float(qmax))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A rollout of the dynamical system.
+
+    Attributes
+    ----------
+    times : (N,) array
+        ``n * dt`` for every sample.
+    positions : (N, s) array
+        Joint angles, ``positions[0]`` the start.
+    velocities : (N, s) array
+        Executed joint velocities (``velocities[0]`` is the rest at the start).
+    blocked : (N - 1,) bool array
+        Whether step ``n`` (from sample n to n + 1) was blocked by an obstacle.
+    goal : (s,) array
+        The attractor's goal.
+    """
+
+    times: Float
+    positions: Float
+    velocities: Float
+    blocked: NDArray[np.bool_]
+    goal: Float
+
+    @property
+    def final_position(self) -> Float:
+        """The last state ``xs_T``."""
+        return self.positions[-1]
+
+    @property
+    def final_distance(self) -> float:
+        """Joint-space Euclidean distance from ``xs_T`` to the goal (SPEC 3)."""
+        return float(np.linalg.norm(self.positions[-1] - self.goal))
+
+
+class DynamicalSystem:
+    """The modulated spring-damper system that reproduces a reaching movement.
+
+    Parameters
+    ----------
+    alpha, beta : float
+        Attractor rates in 1/s (eq 8); ``alpha = 4 beta`` is critically damped.
+        The defaults (16, 4) are the weakest such pair that converges within
+        the movement for the shipped tasks (SPEC 4).
+    dt : float
+        Time step in seconds.
+    duration : float
+        Movement duration ``T`` in seconds; rollouts have
+        ``N = round(T / dt) + 1`` samples.
+    joint_limits : (s, 2) array_like or None
+        ``[lower, upper]`` per joint in radians for eq 14 and the clamp; None
+        means unlimited (then ``L = 1``), which needs ``dof``.
+    contact : {"slide", "freeze"}
+        What a blocked step does (SPEC 3); only matters with obstacles.
+    dof : int, optional
+        Number of joints when ``joint_limits`` is None.
+    """
+
+    def __init__(
+        self,
+        alpha: float = 16.0,
+        beta: float = 4.0,
+        dt: float = 0.02,
+        duration: float = 2.0,
+        joint_limits: ArrayLike | None = None,
+        contact: ContactModel = "slide",
+        dof: int | None = None,
+    ) -> None:
+        if joint_limits is None:
+            if dof is None or int(dof) < 1:
+                raise ValueError("give joint_limits of shape (s, 2) or a positive dof")
+            lower = np.full(int(dof), -np.inf)
+            upper = np.full(int(dof), np.inf)
+        else:
+            lim = np.asarray(joint_limits, dtype=np.float64)
+            if lim.ndim != 2 or lim.shape[1] != 2 or np.isnan(lim).any():
+                raise ValueError(f"joint_limits must have shape (s, 2) of [lower, upper], got {lim.shape}")
+            if dof is not None and int(dof) != lim.shape[0]:
+                raise ValueError(f"dof={dof} disagrees with joint_limits of {lim.shape[0]} joints")
+            lower, upper = lim[:, 0], lim[:, 1]
+        self._core = _core.DynamicalSystem(
+            float(alpha), float(beta), float(dt), float(duration), list(lower), list(upper), contact
+        )
+        self.alpha, self.beta, self.dt, self.duration = float(alpha), float(beta), float(dt), float(duration)
+        self.contact: ContactModel = contact
+        self.joint_limits: Float = np.column_stack([lower, upper])
+
+    @property
+    def dof(self) -> int:
+        """Number of joints ``s``."""
+        return int(self._core.dof)
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per rollout, ``N = round(T / dt) + 1``."""
+        return int(self._core.n_samples)
+
+    @property
+    def times(self) -> Float:
+        """The time grid ``n * dt`` of a rollout, shape (N,)."""
+        return np.arange(self.n_samples) * self.dt
+
+    def rollout(
+        self,
+        start: ArrayLike,
+        goal: ArrayLike,
+        modulation: ArrayLike | None = None,
+        mode: Mode = "ds",
+    ) -> Trajectory:
+        """Reproduce a movement from rest at ``start``.
+
+        Parameters
+        ----------
+        start, goal : (s,) array_like
+            Initial joint angles (inside the limits) and the attractor's goal.
+        modulation : (N, s) array_like, optional
+            The modulation speed ``xi_dot_m`` at every sample (for example
+            ``GMR.predict(ds.times)[0]``); zeros when omitted.
+        mode : {"ds", "modulation"}
+            ``"ds"`` blends attractor and modulation (eq 10); ``"modulation"``
+            integrates the modulation alone (gamma = 1).
+        """
+        s, n = self.dof, self.n_samples
+        start_a = as_array(start, "start", (s,))
+        goal_a = as_array(goal, "goal", (s,))
+        mod = np.zeros((n, s)) if modulation is None else as_array(modulation, "modulation", (n, s))
+        positions, velocities, blocked = self._core.rollout(start_a, goal_a, mod, mode)
+        return Trajectory(self.times, positions, velocities, blocked, goal_a)

@@ -1,0 +1,16 @@
+//! reachrl core: the numerical heart of Guenter, Hersch, Calinon & Billard (2007),
+//! *Reinforcement learning for imitating constrained reaching movements*.
+//!
+//! Plain Rust, no Python types: the modulated dynamical system ([`ds`]), URDF
+//! kinematics ([`kinematics`]), collision tests ([`collision`]), the episodic
+//! Natural Actor-Critic ([`nac`]) and parallel batches of learners ([`batch`]).
+//! The pyo3 bindings live in one thin module (`python`, behind the `python`
+//! feature) that only converts arguments and delegates here.
+
+pub mod ds;
+pub mod error;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::Error;

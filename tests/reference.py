@@ -1,0 +1,102 @@
+"""Plain NumPy implementations of the paper's equations, written for clarity,
+not speed: the independent truth the Rust core is tested against.
+
+Nothing here imports reachrl.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+
+def gamma(t: float, T: float) -> float:
+    """eq 11, clamped to [0, T]."""
+    r = min(max((T - t) / T, 0.0), 1.0)
+    return r * r
+
+
+def joint_limit_factor(q: float, qmin: float, qmax: float) -> float:
+    """eq 13-14."""
+    if not (np.isfinite(qmin) and np.isfinite(qmax)):
+        return 1.0 if qmin <= q <= qmax else 0.0
+    if q < qmin or q > qmax:
+        return 0.0
+    x = 1.52 * (q - (qmin + qmax) / 2) / (qmax - qmin)
+    return 1.0 - abs(np.arctanh(x)) ** 10
+
+
+def rollout(
+    start,
+    goal,
+    modulation,
+    alpha: float,
+    beta: float,
+    dt: float,
+    T: float,
+    qmin,
+    qmax,
+    mode: str = "ds",
+    contact: str = "slide",
+    blocks: Callable[[np.ndarray], bool] | None = None,
+):
+    """SPEC section 3, one step at a time. Returns (positions, velocities, blocked)."""
+    s = len(start)
+    N = int(round(T / dt)) + 1
+    xs = np.array(start, dtype=float)
+    vs = np.zeros(s)
+    goal = np.asarray(goal, dtype=float)
+    positions = [xs.copy()]
+    velocities = [vs.copy()]
+    blocked_steps = []
+    for n in range(N - 1):
+        t = n * dt
+        u = modulation[n]
+        if mode == "ds":
+            acc = alpha * (-vs + beta * (goal - xs))  # eq 8
+            v = vs + acc * dt  # eq 9
+            g = gamma(t, T)
+            vd = (1 - g) * v + g * u  # eq 10
+        else:
+            vd = np.array(u, dtype=float)
+        L = np.array([joint_limit_factor(xs[i], qmin[i], qmax[i]) for i in range(s)])
+        cand = np.clip(xs + L * vd * dt, qmin, qmax)  # eq 12, clamped
+        blocked = bool(blocks is not None and not np.array_equal(cand, xs) and blocks(cand))
+        if blocked:
+            new = None
+            if contact == "slide":
+                new = _slide(xs, cand, blocks)
+            if new is None:
+                vs = np.zeros(s)
+            else:
+                vs = (new - xs) / dt
+                xs = new
+        else:
+            vs = (cand - xs) / dt
+            xs = cand
+        positions.append(xs.copy())
+        velocities.append(vs.copy())
+        blocked_steps.append(blocked)
+    return np.array(positions), np.array(velocities), np.array(blocked_steps, dtype=bool)
+
+
+def _slide(xs, cand, blocks):
+    """Largest collision-free proper subset of joints; ties: farthest move."""
+    s = len(xs)
+    for size in range(s - 1, 0, -1):
+        options = []
+        for mask in range(1, 2**s - 1):
+            if bin(mask).count("1") != size:
+                continue
+            moving = np.array([(mask >> i) & 1 == 1 for i in range(s)])
+            trial = np.where(moving, cand, xs)
+            length = float(np.sum((trial - xs) ** 2))
+            if length > 0:
+                options.append((length, mask, trial))
+        # farthest first, enumeration order among equals (stable sort)
+        options.sort(key=lambda o: -o[0])
+        for _, _, trial in options:
+            if not blocks(trial):
+                return trial
+    return None

@@ -1,0 +1,123 @@
+"""The modulated dynamical system (eq 8-14) against the NumPy reference and
+analytic truths."""
+
+import numpy as np
+import pytest
+
+import reachrl
+from reachrl import DynamicalSystem, gamma, joint_limit_factor
+
+import reference as ref
+
+
+def random_case(rng, s):
+    lim = np.sort(rng.uniform(-2.5, 2.5, size=(s, 2)), axis=1)
+    lim[:, 1] += 0.2
+    start = rng.uniform(lim[:, 0], lim[:, 1])
+    goal = rng.uniform(lim[:, 0], lim[:, 1])
+    return lim, start, goal
+
+
+@pytest.mark.parametrize("mode", ["ds", "modulation"])
+def test_rust_matches_numpy_reference(mode):
+    rng = np.random.default_rng(1)
+    for trial in range(25):
+        s = int(rng.integers(1, 8))
+        lim, start, goal = random_case(rng, s)
+        alpha = rng.uniform(2, 30)
+        beta = alpha / rng.uniform(2, 6)
+        dt = rng.choice([0.01, 0.02, 0.05])
+        T = rng.uniform(0.5, 3.0)
+        ds = DynamicalSystem(alpha, beta, dt, T, lim)
+        u = rng.normal(scale=2.0, size=(ds.n_samples, s))
+        traj = ds.rollout(start, goal, u, mode=mode)
+        pos, vel, blocked = ref.rollout(start, goal, u, alpha, beta, dt, T, lim[:, 0], lim[:, 1], mode=mode)
+        assert traj.positions.shape == pos.shape == (ds.n_samples, s)
+        np.testing.assert_allclose(traj.positions, pos, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(traj.velocities, vel, rtol=0, atol=1e-12 / dt)
+        assert not traj.blocked.any() and not blocked.any()
+
+
+def test_zero_modulation_converges_to_goal_from_many_starts():
+    rng = np.random.default_rng(2)
+    lim = np.tile([-3.0, 3.0], (4, 1))
+    ds = DynamicalSystem(16.0, 4.0, 0.02, 4.0, lim)
+    goal = np.array([0.3, -0.4, 0.8, -1.0])
+    for _ in range(50):
+        start = rng.uniform(-1.5, 1.5, size=4)
+        traj = ds.rollout(start, goal)
+        assert traj.final_distance < 1e-3 * max(1.0, np.linalg.norm(start - goal))
+    # and the default 2 s movement gets within 2 cm-rad from a task-sized distance
+    ds2 = DynamicalSystem(joint_limits=lim)
+    assert ds2.rollout(goal + 0.5, goal).final_distance < 0.02
+
+
+def test_gamma_endpoints_and_shape():
+    assert gamma(0.0, 2.0) == 1.0
+    assert gamma(2.0, 2.0) == 0.0
+    ts = np.linspace(0, 2, 41)
+    g = np.array([gamma(t, 2.0) for t in ts])
+    assert np.all(np.diff(g) <= 0)
+    np.testing.assert_allclose(g, ((2 - ts) / 2) ** 2, atol=1e-15)
+
+
+def test_joint_limit_factor_values():
+    assert joint_limit_factor(0.25, -1.0, 1.5) == pytest.approx(1.0, abs=1e-15)
+    at_limit = joint_limit_factor(1.5, -1.0, 1.5)
+    assert at_limit == pytest.approx(1 - np.arctanh(0.76) ** 10, abs=1e-12)
+    assert 0.036 < at_limit < 0.038
+    assert joint_limit_factor(1.6, -1.0, 1.5) == 0.0  # eq 13
+    for q in np.linspace(-1.0, 1.5, 17):
+        assert joint_limit_factor(q, -1.0, 1.5) == pytest.approx(ref.joint_limit_factor(q, -1.0, 1.5), abs=1e-14)
+
+
+def test_positions_stay_inside_limits_under_strong_modulation():
+    lim = np.array([[-1.0, 1.0], [-0.5, 0.2], [0.0, 2.0]])
+    ds = DynamicalSystem(joint_limits=lim)
+    u = np.tile([50.0, -50.0, 50.0], (ds.n_samples, 1))
+    for mode in ("ds", "modulation"):
+        traj = ds.rollout([0.0, 0.0, 1.0], [0.0, 0.0, 1.0], u, mode=mode)
+        assert np.all(traj.positions >= lim[:, 0]) and np.all(traj.positions <= lim[:, 1])
+    # a clamped joint comes back when the command reverses
+    u2 = np.vstack([u[:50], -u[50:]])
+    traj = ds.rollout([0.0, 0.0, 1.0], [0.0, 0.0, 1.0], u2, mode="modulation")
+    assert traj.positions[49, 0] == pytest.approx(1.0) and traj.positions[-1, 0] < 0.5
+
+
+def test_modulation_only_integrates_the_modulation_far_from_limits():
+    rng = np.random.default_rng(3)
+    lim = np.tile([-100.0, 100.0], (3, 1))
+    ds = DynamicalSystem(joint_limits=lim)
+    u = rng.normal(size=(ds.n_samples, 3))
+    start = np.array([0.1, -0.2, 0.3])
+    traj = ds.rollout(start, np.zeros(3), u, mode="modulation")
+    expected = start + np.vstack([np.zeros(3), np.cumsum(u[:-1] * ds.dt, axis=0)])
+    np.testing.assert_allclose(traj.positions, expected, atol=1e-9)
+
+
+def test_bad_inputs_name_the_argument():
+    ds = DynamicalSystem(joint_limits=np.tile([-1.0, 1.0], (2, 1)))
+    n = ds.n_samples
+    with pytest.raises(ValueError, match=r"start must have shape \(2,\)"):
+        ds.rollout([0.0, 0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match="goal"):
+        ds.rollout([0.0, 0.0], [np.nan, 0.0])
+    with pytest.raises(ValueError, match=r"modulation must have shape \(101, 2\)"):
+        ds.rollout([0.0, 0.0], [0.0, 0.0], np.zeros((n - 1, 2)))
+    with pytest.raises(ValueError, match="modulation"):
+        ds.rollout([0.0, 0.0], [0.0, 0.0], [[np.inf, 0]] * n)
+    with pytest.raises(ValueError, match="outside the joint limits"):
+        ds.rollout([2.0, 0.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match="mode"):
+        ds.rollout([0.0, 0.0], [0.0, 0.0], mode="fast")
+    with pytest.raises(ValueError, match="dt"):
+        DynamicalSystem(dt=0.0, dof=2)
+    with pytest.raises(ValueError, match="joint_limits"):
+        DynamicalSystem(joint_limits=[[1.0, 0.0]])
+    with pytest.raises(ValueError, match="contact"):
+        DynamicalSystem(dof=2, contact="bounce")
+
+
+def test_package_exports():
+    assert reachrl.DynamicalSystem is DynamicalSystem
+    assert callable(reachrl.gamma) and callable(reachrl.joint_limit_factor)
