@@ -7,13 +7,17 @@ the typed, documented Python face of it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._arrays import Float, as_array
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .scene import Scene
 
 Mode = Literal["ds", "modulation"]
 ContactModel = Literal["slide", "freeze"]
@@ -86,12 +90,15 @@ class DynamicalSystem:
         Movement duration ``T`` in seconds; rollouts have
         ``N = round(T / dt) + 1`` samples.
     joint_limits : (s, 2) array_like or None
-        ``[lower, upper]`` per joint in radians for eq 14 and the clamp; None
-        means unlimited (then ``L = 1``), which needs ``dof``.
+        ``[lower, upper]`` per joint in radians for eq 14 and the clamp. None
+        takes the limits of ``robot`` if given, else means unlimited (then
+        ``L = 1``), which needs ``dof``.
     contact : {"slide", "freeze"}
         What a blocked step does (SPEC 3); only matters with obstacles.
     dof : int, optional
-        Number of joints when ``joint_limits`` is None.
+        Number of joints when neither ``joint_limits`` nor ``robot`` is given.
+    robot : Robot, optional
+        Supplies the joint limits by default.
     """
 
     def __init__(
@@ -103,7 +110,10 @@ class DynamicalSystem:
         joint_limits: ArrayLike | None = None,
         contact: ContactModel = "slide",
         dof: int | None = None,
+        robot: "Robot | None" = None,
     ) -> None:
+        if joint_limits is None and robot is not None:
+            joint_limits = robot.joint_limits
         if joint_limits is None:
             if dof is None or int(dof) < 1:
                 raise ValueError("give joint_limits of shape (s, 2) or a positive dof")
@@ -144,6 +154,8 @@ class DynamicalSystem:
         goal: ArrayLike,
         modulation: ArrayLike | None = None,
         mode: Mode = "ds",
+        robot: "Robot | None" = None,
+        scene: "Scene | None" = None,
     ) -> Trajectory:
         """Reproduce a movement from rest at ``start``.
 
@@ -157,10 +169,17 @@ class DynamicalSystem:
         mode : {"ds", "modulation"}
             ``"ds"`` blends attractor and modulation (eq 10); ``"modulation"``
             integrates the modulation alone (gamma = 1).
+        robot, scene : Robot and Scene, optional
+            With both, every step is collision-tested against the scene's
+            obstacles and a blocked step follows the contact model.
         """
         s, n = self.dof, self.n_samples
         start_a = as_array(start, "start", (s,))
         goal_a = as_array(goal, "goal", (s,))
         mod = np.zeros((n, s)) if modulation is None else as_array(modulation, "modulation", (n, s))
-        positions, velocities, blocked = self._core.rollout(start_a, goal_a, mod, mode)
+        if scene is not None and robot is None:
+            raise ValueError("a scene needs the robot whose links it tests: pass robot=")
+        positions, velocities, blocked = self._core.rollout(
+            start_a, goal_a, mod, mode, None if robot is None else robot._core, None if scene is None else scene._core
+        )
         return Trajectory(self.times, positions, velocities, blocked, goal_a)

@@ -1,0 +1,210 @@
+"""A robot arm from URDF (SPEC section 5), computed by the Rust core:
+forward kinematics, the hand's position Jacobian, damped least-squares IK
+and collision tests against a :class:`~reachrl.scene.Scene`."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _core
+from ._arrays import Float, as_array
+from .scene import Scene
+
+URDFError = _core.URDFError
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :meth:`Robot.ik`: the configuration, whether the hand is
+    within tolerance of the target, the remaining Cartesian distance (m) and
+    the iterations used."""
+
+    q: Float
+    reached: bool
+    residual: float
+    iterations: int
+
+
+class Robot:
+    """A serial kinematic chain with collision shapes.
+
+    Build one with :meth:`from_urdf` or :meth:`hoap3`. Configurations ``q``
+    are arrays of ``dof`` joint values (radians or metres); methods whose name
+    is plural or that take ``qs`` accept ``(M, dof)`` batches.
+    """
+
+    def __init__(self, core: "_core.Robot") -> None:
+        self._core = core
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike[str],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
+        ignore_meshes: bool = False,
+    ) -> "Robot":
+        """Load the chain from ``base_link`` (default: the root) to ``tip_link``
+        (default: the one leaf of the tree) of a URDF file.
+
+        The hand point is the tip link's origin plus ``tip_offset`` (in the tip
+        frame). Links with mesh collision geometry raise :class:`URDFError`
+        unless ``ignore_meshes`` is set; then they are not collision-tested
+        and are listed in :attr:`ignored_mesh_links`.
+        """
+        try:
+            text = open(path, encoding="utf-8").read()
+        except OSError as exc:
+            raise FileNotFoundError(f"cannot read URDF {os.fspath(path)!r}: {exc.strerror}") from None
+        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes)
+
+    @classmethod
+    def from_urdf_string(
+        cls,
+        text: str,
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
+        ignore_meshes: bool = False,
+    ) -> "Robot":
+        """Like :meth:`from_urdf`, from URDF text."""
+        off = as_array(tip_offset, "tip_offset", (3,))
+        return cls(_core.Robot.from_urdf_string(text, base_link, tip_link, list(off), bool(ignore_meshes)))
+
+    @classmethod
+    def hoap3(cls) -> "Robot":
+        """The 4-DOF HOAP-3 right arm of the paper, shipped with reachrl.
+
+        Base frame: the chest, x forward, y left, z up, origin between the
+        shoulders at shoulder height.
+        """
+        return cls.from_urdf_string(_core.Robot.hoap3_urdf())
+
+    @staticmethod
+    def hoap3_urdf() -> str:
+        """The text of the shipped HOAP-3 URDF."""
+        return _core.Robot.hoap3_urdf()
+
+    # -- description ---------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self._core.name
+
+    @property
+    def dof(self) -> int:
+        """Number of movable joints."""
+        return self._core.dof
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self._core.joint_names)
+
+    @property
+    def link_names(self) -> list[str]:
+        """Links of the chain, base first."""
+        return list(self._core.link_names)
+
+    @property
+    def collision_links(self) -> list[str]:
+        """Moving links that carry collision shapes."""
+        return list(self._core.collision_links)
+
+    @property
+    def ignored_mesh_links(self) -> list[str]:
+        """Links whose mesh collision geometry is not tested."""
+        return list(self._core.ignored_mesh_links)
+
+    @property
+    def joint_limits(self) -> Float:
+        """``(dof, 2)`` array of ``[lower, upper]`` (infinite for continuous joints)."""
+        return np.column_stack([self._core.lower, self._core.upper])
+
+    # -- kinematics ----------------------------------------------------------
+    def _q(self, q: ArrayLike) -> Float:
+        return as_array(q, "q", (self.dof,))
+
+    def _qs(self, qs: ArrayLike) -> Float:
+        arr = np.asarray(qs, dtype=np.float64)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        return as_array(arr, "q", (None, self.dof))
+
+    def fk(self, q: ArrayLike) -> Float:
+        """The 4 x 4 pose of the hand frame at ``q``."""
+        return self._core.fk(self._q(q))
+
+    def link_poses(self, q: ArrayLike) -> Float:
+        """``(n_links, 4, 4)`` world poses of every link of the chain, base first."""
+        return self._core.link_poses(self._q(q))
+
+    def hand_position(self, q: ArrayLike) -> Float:
+        """The hand point at ``q``; ``(M, dof)`` input gives ``(M, 3)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.hand_positions(self._qs(arr))
+        return out[0] if arr.ndim == 1 else out
+
+    def jacobian(self, q: ArrayLike) -> Float:
+        """The ``(3, dof)`` position Jacobian of the hand point."""
+        return self._core.jacobian(self._q(q))
+
+    def ik(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike | None = None,
+        tolerance: float = 1e-5,
+        max_iterations: int = 200,
+        damping: float = 1e-3,
+        restarts: int = 16,
+    ) -> IKResult:
+        """Damped least-squares (Levenberg-Marquardt) IK of the hand point to
+        ``target`` from ``q0`` (default: the middle of the limits), within the
+        joint limits. If the solve from ``q0`` stalls, up to ``restarts``
+        deterministic seeds spread over the limits are tried and the best
+        result is returned; ``reached`` tells whether it is within
+        ``tolerance`` (m) of the target."""
+        tgt = as_array(target, "target", (3,))
+        if q0 is None:
+            lim = self.joint_limits
+            q0 = np.where(np.isfinite(lim).all(axis=1), lim.mean(axis=1), 0.0)
+        q, reached, residual, iterations = self._core.ik(
+            tuple(tgt), self._q(q0), float(tolerance), int(max_iterations), float(damping), int(restarts)
+        )
+        return IKResult(q, bool(reached), float(residual), int(iterations))
+
+    # -- collision -----------------------------------------------------------
+    def in_collision(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
+        """Whether a link touches an obstacle; a bool array for ``(M, dof)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.in_collision(self._qs(arr), _scene(scene))
+        return bool(out[0]) if arr.ndim == 1 else out
+
+    def distance(self, q: ArrayLike, scene: Scene) -> float | np.ndarray:
+        """Smallest link-obstacle distance (0 in contact); an array for ``(M, dof)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.distance(self._qs(arr), _scene(scene))
+        return float(out[0]) if arr.ndim == 1 else out
+
+    def hand_in_forbidden(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
+        """Whether the hand point is inside a forbidden volume."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.hand_in_forbidden(self._qs(arr), _scene(scene))
+        return bool(out[0]) if arr.ndim == 1 else out
+
+    def touches(self, q: ArrayLike, scene: Scene) -> list[tuple[str, str]]:
+        """The ``(link, obstacle)`` pairs in contact at ``q``."""
+        return list(self._core.touches(self._q(q), _scene(scene)))
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
+
+
+def _scene(scene: Scene) -> "_core.Scene":
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a reachrl.Scene, got {type(scene).__name__}")
+    return scene._core

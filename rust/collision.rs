@@ -1,0 +1,381 @@
+//! Collision tests of the arm's links against a scene (SPEC sections 3 and 5).
+//!
+//! Obstacles block the arm's links; forbidden volumes (the chess task) are
+//! tested on the hand point only and never block. Every query tests bounding
+//! boxes first and runs parry's exact test only where they overlap.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, Shape};
+
+use crate::ds::Obstruction;
+use crate::error::{invalid, Error};
+use crate::kinematics::{Chain, Primitive};
+
+/// A parry shape for a primitive; parry's cylinder runs along y, so a
+/// cylinder also gets the rotation that turns its axis onto z.
+enum ParryShape {
+    Cuboid(Cuboid),
+    Ball(Ball),
+    Capsule(Capsule),
+    Cylinder(Cylinder),
+}
+
+impl ParryShape {
+    fn new(prim: &Primitive) -> Result<Self, Error> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(format!("{name} must be positive and finite, got {v}")))
+            }
+        };
+        Ok(match prim {
+            Primitive::Box { half_extents } => {
+                for v in half_extents.iter() {
+                    positive("box size", *v)?;
+                }
+                ParryShape::Cuboid(Cuboid::new(*half_extents))
+            }
+            Primitive::Sphere { radius } => ParryShape::Ball(Ball::new(positive("sphere radius", *radius)?)),
+            Primitive::Capsule { radius, length } => {
+                let r = positive("capsule radius", *radius)?;
+                let h = 0.5 * length.max(0.0);
+                ParryShape::Capsule(Capsule::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h), r))
+            }
+            Primitive::Cylinder { radius, length } => ParryShape::Cylinder(Cylinder::new(
+                0.5 * positive("cylinder length", *length)?,
+                positive("cylinder radius", *radius)?,
+            )),
+        })
+    }
+
+    /// The rotation from the primitive's frame (axis z) to parry's (axis y).
+    fn correction(&self) -> Isometry3<f64> {
+        match self {
+            ParryShape::Cylinder(_) => Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
+            _ => Isometry3::identity(),
+        }
+    }
+
+    fn shape(&self) -> &dyn Shape {
+        match self {
+            ParryShape::Cuboid(s) => s,
+            ParryShape::Ball(s) => s,
+            ParryShape::Capsule(s) => s,
+            ParryShape::Cylinder(s) => s,
+        }
+    }
+}
+
+/// A primitive placed in the world, with its bounding box.
+struct Placed {
+    name: String,
+    shape: ParryShape,
+    pose: Isometry3<f64>,
+    aabb: Aabb,
+}
+
+impl Placed {
+    fn new(name: String, prim: &Primitive, pose: Isometry3<f64>) -> Result<Self, Error> {
+        let shape = ParryShape::new(prim)?;
+        let pose = pose * shape.correction();
+        let aabb = shape.shape().compute_aabb(&pose);
+        Ok(Self { name, shape, pose, aabb })
+    }
+}
+
+/// An obstacle or forbidden volume as given by the user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub name: String,
+    pub shape: Primitive,
+    pub pose: Isometry3<f64>,
+}
+
+impl Body {
+    /// A body centred at `center` with roll-pitch-yaw `rpy` (URDF convention).
+    pub fn new(name: impl Into<String>, shape: Primitive, center: [f64; 3], rpy: [f64; 3]) -> Result<Self, Error> {
+        if !center.iter().chain(&rpy).all(|v| v.is_finite()) {
+            return Err(invalid("obstacle center and rpy must be finite"));
+        }
+        Ok(Self {
+            name: name.into(),
+            shape,
+            pose: Isometry3::from_parts(Translation3::from(center), UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])),
+        })
+    }
+}
+
+/// The world around the arm: blocking obstacles and forbidden volumes.
+pub struct Scene {
+    obstacles: Vec<Placed>,
+    forbidden: Vec<Placed>,
+}
+
+impl Scene {
+    pub fn new(obstacles: &[Body], forbidden: &[Body]) -> Result<Self, Error> {
+        let place = |bodies: &[Body]| -> Result<Vec<Placed>, Error> {
+            bodies.iter().map(|b| Placed::new(b.name.clone(), &b.shape, b.pose)).collect()
+        };
+        Ok(Self {
+            obstacles: place(obstacles)?,
+            forbidden: place(forbidden)?,
+        })
+    }
+
+    pub fn empty() -> Self {
+        Self {
+            obstacles: Vec::new(),
+            forbidden: Vec::new(),
+        }
+    }
+
+    pub fn n_obstacles(&self) -> usize {
+        self.obstacles.len()
+    }
+
+    pub fn n_forbidden(&self) -> usize {
+        self.forbidden.len()
+    }
+
+    /// Whether `point` lies inside (or on) a forbidden volume.
+    pub fn in_forbidden(&self, point: &Point3<f64>) -> bool {
+        self.forbidden
+            .iter()
+            .any(|f| f.aabb.contains_local_point(point) && f.shape.shape().contains_point(&f.pose, point))
+    }
+}
+
+/// One collision primitive of a moving link.
+struct LinkShape {
+    link: usize,
+    link_name: String,
+    shape: ParryShape,
+    /// Placement in the link frame, parry correction included.
+    local: Isometry3<f64>,
+    last_dof: usize,
+}
+
+/// An arm's kinematic chain with its links' collision shapes.
+pub struct Arm {
+    pub chain: Chain,
+    shapes: Vec<LinkShape>,
+}
+
+/// A link touching an obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Touch {
+    pub link: String,
+    pub obstacle: String,
+}
+
+impl Arm {
+    /// Collision shapes of every link the joints move (links fixed to the base
+    /// never move, so they are not tested).
+    pub fn new(chain: Chain) -> Result<Self, Error> {
+        let mut shapes = Vec::new();
+        for (i, link) in chain.links.iter().enumerate() {
+            let Some(last_dof) = link.last_dof else { continue };
+            for (prim, origin) in &link.collisions {
+                let shape = ParryShape::new(prim).map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
+                let local = origin * shape.correction();
+                shapes.push(LinkShape {
+                    link: i,
+                    link_name: link.name.clone(),
+                    shape,
+                    local,
+                    last_dof,
+                });
+            }
+        }
+        Ok(Self { chain, shapes })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// Names of the links that carry collision shapes.
+    pub fn collision_links(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.shapes.iter().map(|s| s.link_name.clone()).collect();
+        names.dedup();
+        names
+    }
+
+    /// Whether any link shape moved by a joint `>= first_moved` touches an
+    /// obstacle, given the link poses.
+    fn collides(&self, poses: &[Isometry3<f64>], scene: &Scene, first_moved: usize) -> bool {
+        for ls in self.shapes.iter().filter(|s| s.last_dof >= first_moved) {
+            let pose = poses[ls.link] * ls.local;
+            let shape = ls.shape.shape();
+            let aabb = shape.compute_aabb(&pose);
+            for ob in &scene.obstacles {
+                if aabb.intersects(&ob.aabb) && query::intersection_test(&pose, shape, &ob.pose, ob.shape.shape()).unwrap_or(true) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// A reusable collision checker of this arm in `scene`, with its own pose buffer.
+    pub fn checker<'a>(&'a self, scene: &'a Scene) -> ArmInScene<'a> {
+        ArmInScene {
+            arm: self,
+            scene,
+            poses: vec![Isometry3::identity(); self.chain.links.len()],
+        }
+    }
+
+    /// Whether the arm at `q` touches an obstacle.
+    pub fn in_collision(&self, q: &[f64], scene: &Scene) -> Result<bool, Error> {
+        let poses = self.chain.link_poses(q)?;
+        Ok(self.collides(&poses, scene, 0))
+    }
+
+    /// The smallest distance between a link and an obstacle (0 when touching
+    /// or penetrating; infinity without obstacles or link shapes).
+    pub fn distance(&self, q: &[f64], scene: &Scene) -> Result<f64, Error> {
+        let poses = self.chain.link_poses(q)?;
+        let mut best = f64::INFINITY;
+        for ls in &self.shapes {
+            let pose = poses[ls.link] * ls.local;
+            for ob in &scene.obstacles {
+                let d = query::distance(&pose, ls.shape.shape(), &ob.pose, ob.shape.shape()).unwrap_or(0.0);
+                best = best.min(d.max(0.0));
+            }
+        }
+        Ok(best)
+    }
+
+    /// Every (link, obstacle) pair in contact at `q`.
+    pub fn touches(&self, q: &[f64], scene: &Scene) -> Result<Vec<Touch>, Error> {
+        let poses = self.chain.link_poses(q)?;
+        let mut out = Vec::new();
+        for ls in &self.shapes {
+            let pose = poses[ls.link] * ls.local;
+            let aabb = ls.shape.shape().compute_aabb(&pose);
+            for ob in &scene.obstacles {
+                if aabb.intersects(&ob.aabb) && query::intersection_test(&pose, ls.shape.shape(), &ob.pose, ob.shape.shape()).unwrap_or(true) {
+                    let t = Touch {
+                        link: ls.link_name.clone(),
+                        obstacle: ob.name.clone(),
+                    };
+                    if !out.contains(&t) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Whether the hand point at `q` is inside a forbidden volume.
+    pub fn hand_in_forbidden(&self, q: &[f64], scene: &Scene) -> Result<bool, Error> {
+        let hand = self.chain.fk(q)?.translation.vector;
+        Ok(scene.in_forbidden(&Point3::from(hand)))
+    }
+}
+
+/// The arm in a scene as the rollout's [`Obstruction`]: forward kinematics
+/// into a fixed buffer, then the link tests.
+pub struct ArmInScene<'a> {
+    arm: &'a Arm,
+    scene: &'a Scene,
+    poses: Vec<Isometry3<f64>>,
+}
+
+impl ArmInScene<'_> {
+    /// The hand point at `q` (the buffer is reused).
+    pub fn hand(&mut self, q: &[f64]) -> Vector3<f64> {
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm.chain.hand_pose_from(&self.poses).translation.vector
+    }
+
+    pub fn scene(&self) -> &Scene {
+        self.scene
+    }
+}
+
+impl Obstruction for ArmInScene<'_> {
+    fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool {
+        if self.scene.obstacles.is_empty() {
+            return false;
+        }
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm.collides(&self.poses, self.scene, first_moved)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ds::{Contact, DsParams, DynamicalSystem, JointLimits, Mode};
+    use crate::kinematics::{ChainSpec, HOAP3_URDF};
+
+    fn arm() -> Arm {
+        Arm::new(Chain::from_urdf_str(HOAP3_URDF, &ChainSpec::default()).unwrap()).unwrap()
+    }
+
+    fn cube(center: [f64; 3], half: f64) -> Body {
+        Body::new("cube", Primitive::Box { half_extents: Vector3::repeat(half) }, center, [0.0; 3]).unwrap()
+    }
+
+    #[test]
+    fn forearm_capsule_against_boxes_at_known_distances() {
+        let arm = arm();
+        // At q = 0 the forearm axis runs along x from 0.111 to 0.282 at y = -0.111, z = 0, radius 0.022.
+        let q = [0.0; 4];
+        let above = |gap: f64| Scene::new(&[cube([0.2, -0.111, 0.022 + gap + 0.01], 0.01)], &[]).unwrap();
+        assert!((arm.distance(&q, &above(0.03)).unwrap() - 0.03).abs() < 1e-9);
+        assert!(!arm.in_collision(&q, &above(0.001)).unwrap());
+        assert!(arm.in_collision(&q, &above(-0.001)).unwrap());
+        let inside = Scene::new(&[cube([0.2, -0.111, 0.0], 0.005)], &[]).unwrap();
+        assert!(arm.in_collision(&q, &inside).unwrap());
+        assert_eq!(
+            arm.touches(&q, &inside).unwrap(),
+            vec![Touch { link: "forearm".into(), obstacle: "cube".into() }]
+        );
+        // The torso (a base-link shape) is never tested: it does not move.
+        assert_eq!(arm.collision_links(), vec!["upper_arm".to_string(), "forearm".to_string()]);
+    }
+
+    #[test]
+    fn forbidden_volumes_test_the_hand_point_only() {
+        let arm = arm();
+        let vol = cube([0.282, -0.111, 0.0], 0.01);
+        let scene = Scene::new(&[], &[vol]).unwrap();
+        assert!(arm.hand_in_forbidden(&[0.0; 4], &scene).unwrap());
+        assert!(!arm.in_collision(&[0.0; 4], &scene).unwrap());
+        assert!(!arm.hand_in_forbidden(&[0.3, 0.0, 0.0, 0.0], &scene).unwrap());
+    }
+
+    #[test]
+    fn rollout_into_a_wall_stops_or_slides_and_never_enters() {
+        let arm = arm();
+        // Swing the straight arm down (shoulder pitch 0 -> 1.4) and out (roll -> -1.0)
+        // through a plate below it; only by rolling out first can it pass the plate.
+        let wall = Body::new("wall", Primitive::Box { half_extents: Vector3::new(0.05, 0.15, 0.005) }, [0.25, -0.111, -0.12], [0.0; 3]).unwrap();
+        let scene = Scene::new(&[wall], &[]).unwrap();
+        let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
+        let start = [0.0, -0.05, 0.0, -0.05];
+        let goal = [1.4, -1.0, 0.0, -0.05];
+        for contact in [Contact::Freeze, Contact::Slide] {
+            let ds = DynamicalSystem::new(DsParams::default(), limits.clone(), contact).unwrap();
+            let zero = vec![0.0; ds.n_samples() * 4];
+            let mut check = arm.checker(&scene);
+            let traj = ds.rollout(&start, &goal, &zero, Mode::Ds, &mut check).unwrap();
+            assert!(traj.blocked.iter().any(|&b| b), "{contact:?} should touch the wall");
+            for n in 0..traj.len() {
+                assert!(!arm.in_collision(traj.position(n), &scene).unwrap(), "{contact:?} inside at {n}");
+            }
+            let pitch_end = traj.last()[0];
+            match contact {
+                Contact::Freeze => assert!(pitch_end < 0.7, "freeze stops at the plate: {pitch_end}"),
+                Contact::Slide => assert!((pitch_end - 1.4).abs() < 0.05, "slide gets past the plate: {pitch_end}"),
+            }
+        }
+    }
+}
