@@ -4,7 +4,9 @@ An implementation of Guenter, Hersch, Calinon & Billard (2007), *Reinforcement
 learning for imitating constrained reaching movements*, with a Rust core.
 """
 
+from .demos import Demonstrations
 from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
+from .gmr import GMR, ModulationBasis
 from .robot import IKResult, Robot, URDFError
 from .scene import Box, Capsule, Cylinder, Scene, Sphere
 
@@ -12,8 +14,11 @@ __all__ = [
     "Box",
     "Capsule",
     "Cylinder",
+    "Demonstrations",
     "DynamicalSystem",
+    "GMR",
     "IKResult",
+    "ModulationBasis",
     "Robot",
     "Scene",
     "Sphere",

@@ -1,0 +1,32 @@
+"""Figures are drawn and saved as real image files."""
+
+import matplotlib.image as mpimg
+import numpy as np
+
+from reachrl import GMR, plots
+from test_gmr import make_demos
+
+
+def test_fig3_has_two_panels_per_joint_and_saves_png_and_pdf(tmp_path):
+    demos = make_demos(np.random.default_rng(0), n=5)
+    model = GMR(n_components=4).fit(demos)
+    fig = plots.fig3(demos, model, path=tmp_path / "fig3")
+    assert len(fig.axes) == 2 * demos.dof
+    # left panels hold one ellipse per component
+    assert len(fig.axes[0].patches) == 4
+    png, pdf = tmp_path / "fig3.png", tmp_path / "fig3.pdf"
+    assert png.stat().st_size > 10_000 and pdf.stat().st_size > 5_000
+    img = mpimg.imread(png)
+    assert img.ndim == 3 and img.shape[0] > 300 and img.std() > 0.01  # not a blank image
+    assert pdf.read_bytes().startswith(b"%PDF")
+
+
+def test_fig4_and_fig5(tmp_path):
+    f4 = plots.fig4(2.0, path=tmp_path / "fig4.png")
+    y = f4.axes[0].lines[0].get_ydata()
+    assert y[0] == 1.0 and y[-1] == 0.0
+    f5 = plots.fig5(-1.0, 1.5, path=tmp_path / "fig5")
+    y5 = f5.axes[0].lines[0].get_ydata()
+    assert max(y5) == 1.0 and 0.03 < y5[0] < 0.04
+    for name in ["fig4.png", "fig4.pdf", "fig5.png", "fig5.pdf"]:
+        assert (tmp_path / name).stat().st_size > 1000
