@@ -7,6 +7,7 @@ learning for imitating constrained reaching movements*, with a Rust core.
 from .demos import Demonstrations
 from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
 from .gmr import GMR, ModulationBasis
+from .nac import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
 from .robot import IKResult, Robot, URDFError
 from .scene import Box, Capsule, Cylinder, Scene, Sphere
 
@@ -18,6 +19,12 @@ __all__ = [
     "DynamicalSystem",
     "GMR",
     "IKResult",
+    "Interrupted",
+    "LearningResult",
+    "NACConfig",
+    "Task",
+    "learn",
+    "learn_many",
     "ModulationBasis",
     "Robot",
     "Scene",

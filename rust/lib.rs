@@ -7,9 +7,11 @@
 //! The pyo3 bindings live in one thin module (`python`, behind the `python`
 //! feature) that only converts arguments and delegates here.
 
+pub mod batch;
 pub mod collision;
 pub mod ds;
 pub mod kinematics;
+pub mod nac;
 pub mod error;
 
 #[cfg(feature = "python")]

@@ -5,9 +5,18 @@
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Vector3};
-use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::batch::{Batch, Job};
+use crate::nac::{self, Critic, Exploration, LearnMode, Learner, LearnerResult, ModulationBasis, NacConfig, Reward, Stop, StepRule, Task};
 
 use crate::collision::{Arm, Body, Scene};
 use crate::ds::{self, Contact, DsParams, DynamicalSystem, JointLimits, Mode, Unobstructed};
@@ -384,6 +393,274 @@ impl PyScene {
     }
 }
 
+fn choice<T: Copy>(name: &str, value: &str, options: &[(&str, T)]) -> PyResult<T> {
+    options.iter().find(|(k, _)| *k == value).map(|(_, v)| *v).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(k, _)| *k).collect();
+        PyValueError::new_err(format!("{name} must be one of {names:?}, got {value:?}"))
+    })
+}
+
+/// Every constant of the learner (SPEC 4); see reachrl.NACConfig.
+#[pyclass(name = "NacConfig", module = "reachrl._core", frozen)]
+struct PyNacConfig {
+    inner: Arc<NacConfig>,
+}
+
+#[pymethods]
+impl PyNacConfig {
+    #[new]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, window, epsilon, d, max_trials, gamma_d, conv_window, conv_epsilon))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        exploration: &str,
+        step: &str,
+        critic: &str,
+        mode: &str,
+        stop: &str,
+        sigma_scale: f64,
+        alpha_learn: f64,
+        step_decay: f64,
+        beta_f: f64,
+        window: usize,
+        epsilon: f64,
+        d: f64,
+        max_trials: usize,
+        gamma_d: f64,
+        conv_window: usize,
+        conv_epsilon: f64,
+    ) -> PyResult<Self> {
+        let cfg = NacConfig {
+            exploration: choice("exploration", exploration, &[("episode", Exploration::Episode), ("step", Exploration::Step)])?,
+            step: choice("step", step, &[("fisher", StepRule::Fisher), ("plain", StepRule::Plain)])?,
+            critic: choice("critic", critic, &[("component", Critic::PerComponent), ("joint", Critic::Joint)])?,
+            mode: choice("mode", mode, &[("ds+rl", LearnMode::DsRl), ("rl", LearnMode::Rl)])?,
+            stop: choice("stop", stop, &[("distance", Stop::Distance), ("convergence", Stop::Convergence)])?,
+            sigma_scale,
+            alpha_learn,
+            step_decay,
+            beta_f,
+            window,
+            epsilon,
+            d,
+            max_trials,
+            gamma_d,
+            conv_window,
+            conv_epsilon,
+        };
+        cfg.validate().map_err(to_py)?;
+        Ok(Self { inner: Arc::new(cfg) })
+    }
+}
+
+fn dyn_table(name: &str, a: &PyReadonlyArrayDyn<'_, f64>, shape: &[usize]) -> PyResult<Vec<f64>> {
+    if a.shape() != shape {
+        return Err(PyValueError::new_err(format!("{name} must have shape {shape:?}, got {:?}", a.shape())));
+    }
+    Ok(a.as_slice().map_err(|_| PyValueError::new_err(format!("{name} must be C-contiguous float64")))?.to_vec())
+}
+
+/// A learning problem (see reachrl.Task).
+#[pyclass(name = "Task", module = "reachrl._core", frozen)]
+struct PyTask {
+    inner: Arc<Task>,
+}
+
+#[pymethods]
+impl PyTask {
+    #[new]
+    #[pyo3(signature = (ds, robot, scene, h, c, sigma, mu, component_cov, start, goal, reward, c1, c2, c3))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        ds: &PyDynamicalSystem,
+        robot: Option<&PyRobot>,
+        scene: Option<&PyScene>,
+        h: PyReadonlyArrayDyn<'_, f64>,
+        c: PyReadonlyArrayDyn<'_, f64>,
+        sigma: PyReadonlyArrayDyn<'_, f64>,
+        mu: PyReadonlyArrayDyn<'_, f64>,
+        component_cov: PyReadonlyArrayDyn<'_, f64>,
+        start: Vec<f64>,
+        goal: Vec<f64>,
+        reward: &str,
+        c1: f64,
+        c2: f64,
+        c3: f64,
+    ) -> PyResult<Self> {
+        if h.ndim() != 2 || mu.ndim() != 2 {
+            return Err(PyValueError::new_err("h must have shape (N, K) and mu (K, s)"));
+        }
+        let (n, k) = (h.shape()[0], h.shape()[1]);
+        let s = mu.shape()[1];
+        let basis = ModulationBasis {
+            n,
+            k,
+            s,
+            h: dyn_table("h", &h, &[n, k])?,
+            c: dyn_table("c", &c, &[n, k, s])?,
+            sigma: dyn_table("sigma", &sigma, &[n, s, s])?,
+            mu: dyn_table("mu", &mu, &[k, s])?,
+            component_cov: dyn_table("component_cov", &component_cov, &[k, s, s])?,
+        };
+        let reward = match reward {
+            "reach" => Reward::Reach { c1, c2 },
+            "forbidden" => Reward::Forbidden { c1, c2, c3 },
+            other => return Err(PyValueError::new_err(format!("reward must be 'reach' or 'forbidden', got {other:?}"))),
+        };
+        let task = Task {
+            ds: ds.inner.clone(),
+            arm: robot.map(|r| r.arm.clone()),
+            scene: scene.map(|s| s.scene.clone()).unwrap_or_else(|| Arc::new(Scene::empty())),
+            basis: Arc::new(basis),
+            start,
+            goal,
+            reward,
+        };
+        task.validate().map_err(to_py)?;
+        Ok(Self { inner: Arc::new(task) })
+    }
+
+    /// One noisy trial from given standard normals: (command, reward, basis vectors).
+    #[allow(clippy::type_complexity)]
+    fn probe_trial<'py>(
+        &self,
+        py: Python<'py>,
+        config: &PyNacConfig,
+        normals: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, Vec<Bound<'py, PyArray1<f64>>>)> {
+        let mut learner = Learner::new(&self.inner, &config.inner).map_err(to_py)?;
+        let (cmd, r, phis) = learner.probe_trial(slice("normals", &normals)?).map_err(to_py)?;
+        let (n, s) = (self.inner.basis.n, self.inner.basis.s);
+        Ok((matrix(py, cmd, n, s)?, r, phis.into_iter().map(|p| PyArray1::from_vec(py, p)).collect()))
+    }
+}
+
+fn result_dict<'py>(py: Python<'py>, r: LearnerResult, basis: &ModulationBasis) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let (n, s) = (r.ds_trajectory.len(), r.ds_trajectory.dof);
+    d.set_item("success", r.success)?;
+    d.set_item("trials", r.trials)?;
+    d.set_item("updates", r.updates)?;
+    d.set_item("rewards", PyArray1::from_vec(py, r.rewards))?;
+    d.set_item("means", matrix(py, r.means, basis.k, basis.s)?)?;
+    d.set_item("ds_positions", matrix(py, r.ds_trajectory.positions, n, s)?)?;
+    d.set_item("ds_blocked", PyArray1::from_vec(py, r.ds_trajectory.blocked))?;
+    d.set_item("modulation_positions", matrix(py, r.modulation_trajectory.positions, n, s)?)?;
+    d.set_item("modulation_blocked", PyArray1::from_vec(py, r.modulation_trajectory.blocked))?;
+    let hand = |v: Vec<f64>| if v.is_empty() { Ok(None) } else { matrix(py, v, n, 3).map(Some) };
+    d.set_item("ds_hand", hand(r.ds_hand)?)?;
+    d.set_item("modulation_hand", hand(r.modulation_hand)?)?;
+    d.set_item("ds_distance", r.ds_distance)?;
+    d.set_item("modulation_distance", r.modulation_distance)?;
+    d.set_item("wall_time", r.wall_time)?;
+    Ok(d)
+}
+
+/// Runs one learner with the GIL released; returns a dict of its result.
+#[pyfunction]
+#[pyo3(signature = (task, config, seed, learner = 0))]
+fn learn<'py>(py: Python<'py>, task: &PyTask, config: &PyNacConfig, seed: u64, learner: u64) -> PyResult<Bound<'py, PyDict>> {
+    let (t, c) = (task.inner.clone(), config.inner.clone());
+    let result = py
+        .detach(move || nac::learn(&t, &c, seed, learner, &AtomicU64::new(0), &AtomicBool::new(false)))
+        .map_err(to_py)?;
+    result_dict(py, result, &task.inner.basis)
+}
+
+/// A batch of learners running on a background rayon pool.
+#[pyclass(name = "BatchRun", module = "reachrl._core", frozen)]
+struct PyBatchRun {
+    batch: Arc<Batch>,
+    handle: Mutex<Option<JoinHandle<Result<(), Error>>>>,
+}
+
+#[pymethods]
+impl PyBatchRun {
+    #[new]
+    #[pyo3(signature = (tasks, configs, seeds, learners, threads = None))]
+    fn new(tasks: Vec<PyRef<'_, PyTask>>, configs: Vec<PyRef<'_, PyNacConfig>>, seeds: Vec<u64>, learners: Vec<u64>, threads: Option<usize>) -> PyResult<Self> {
+        let n = tasks.len();
+        if configs.len() != n || seeds.len() != n || learners.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "tasks, configs, seeds and learners must have one entry per learner ({n}), got {}, {}, {}",
+                configs.len(),
+                seeds.len(),
+                learners.len()
+            )));
+        }
+        let jobs = (0..n)
+            .map(|i| Job {
+                task: tasks[i].inner.clone(),
+                config: configs[i].inner.clone(),
+                seed: seeds[i],
+                learner: learners[i],
+            })
+            .collect();
+        let batch = Arc::new(Batch::new(jobs).map_err(to_py)?);
+        if threads == Some(0) {
+            return Err(PyValueError::new_err("threads must be at least 1"));
+        }
+        let runner = batch.clone();
+        let handle = std::thread::spawn(move || runner.run(threads));
+        Ok(Self {
+            batch,
+            handle: Mutex::new(Some(handle)),
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.batch.len()
+    }
+
+    #[getter]
+    fn trials_done(&self) -> u64 {
+        self.batch.trials_done()
+    }
+
+    #[getter]
+    fn learners_done(&self) -> usize {
+        self.batch.learners_done()
+    }
+
+    fn is_done(&self) -> bool {
+        self.handle.lock().map(|h| h.as_ref().is_none_or(|h| h.is_finished())).unwrap_or(true)
+    }
+
+    /// Waits up to `timeout` seconds (GIL released); true when the batch has finished.
+    fn wait(&self, py: Python<'_>, timeout: f64) -> bool {
+        let deadline = Instant::now() + Duration::from_secs_f64(timeout.max(0.0));
+        py.detach(|| loop {
+            if self.is_done() {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        })
+    }
+
+    fn cancel(&self) {
+        self.batch.cancel();
+    }
+
+    /// Joins the workers and returns the results in input order (None: not finished).
+    fn results<'py>(&self, py: Python<'py>) -> PyResult<Vec<Option<Bound<'py, PyDict>>>> {
+        let handle = self.handle.lock().map_err(|_| PyValueError::new_err("batch state poisoned"))?.take();
+        if let Some(h) = handle {
+            py.detach(|| h.join())
+                .map_err(|_| PyValueError::new_err("a learner thread panicked"))?
+                .map_err(to_py)?;
+        }
+        let bases: Vec<Arc<ModulationBasis>> = self.batch.jobs().iter().map(|j| j.task.basis.clone()).collect();
+        self.batch
+            .take_results()
+            .into_iter()
+            .zip(bases)
+            .map(|(r, b)| r.map(|r| result_dict(py, r, &b)).transpose())
+            .collect()
+    }
+}
+
 /// Weight of the modulation at time t (eq 11).
 #[pyfunction]
 fn gamma(t: f64, duration: f64) -> f64 {
@@ -401,6 +678,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDynamicalSystem>()?;
     m.add_class::<PyRobot>()?;
     m.add_class::<PyScene>()?;
+    m.add_class::<PyNacConfig>()?;
+    m.add_class::<PyTask>()?;
+    m.add_class::<PyBatchRun>()?;
+    m.add_function(wrap_pyfunction!(learn, m)?)?;
     m.add("URDFError", m.py().get_type::<URDFError>())?;
     m.add_function(wrap_pyfunction!(gamma, m)?)?;
     m.add_function(wrap_pyfunction!(joint_limit_factor, m)?)?;

@@ -1,0 +1,182 @@
+//! Many independent learners in parallel on a rayon pool (SPEC 1, "batch").
+//!
+//! Each job carries its own seed and learner index, so its result is the same
+//! whatever the thread count or the way jobs are split into batches. A batch
+//! exposes its progress (trials done, learners finished) while it runs and
+//! can be cancelled; finished learners' results are kept.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+
+use crate::error::{invalid, Error};
+use crate::nac::{Learner, LearnerResult, NacConfig, Task};
+
+/// One learner to run.
+#[derive(Clone)]
+pub struct Job {
+    pub task: Arc<Task>,
+    pub config: Arc<NacConfig>,
+    pub seed: u64,
+    pub learner: u64,
+}
+
+/// A batch of jobs with its shared progress counters and results.
+pub struct Batch {
+    jobs: Vec<Job>,
+    trials_done: AtomicU64,
+    learners_done: AtomicUsize,
+    cancel: AtomicBool,
+    results: Mutex<Vec<Option<LearnerResult>>>,
+}
+
+impl Batch {
+    /// Validates every job up front, so a bad one fails before any runs.
+    pub fn new(jobs: Vec<Job>) -> Result<Self, Error> {
+        for (i, job) in jobs.iter().enumerate() {
+            Learner::new(&job.task, &job.config).map_err(|e| invalid(format!("learner {i}: {e}")))?;
+        }
+        let n = jobs.len();
+        Ok(Self {
+            jobs,
+            trials_done: AtomicU64::new(0),
+            learners_done: AtomicUsize::new(0),
+            cancel: AtomicBool::new(false),
+            results: Mutex::new(vec![None; n]),
+        })
+    }
+
+    pub fn jobs(&self) -> &[Job] {
+        &self.jobs
+    }
+
+    pub fn len(&self) -> usize {
+        self.jobs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.jobs.is_empty()
+    }
+
+    /// Runs all jobs on `threads` worker threads (None: rayon's default).
+    pub fn run(&self, threads: Option<usize>) -> Result<(), Error> {
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if let Some(t) = threads {
+            if t == 0 {
+                return Err(invalid("threads must be at least 1"));
+            }
+            builder = builder.num_threads(t);
+        }
+        let pool = builder.build().map_err(|e| invalid(format!("cannot start worker threads: {e}")))?;
+        pool.install(|| {
+            self.jobs.par_iter().enumerate().for_each(|(i, job)| {
+                if self.cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                // Validated in `new`, so building the learner cannot fail here.
+                if let Ok(learner) = Learner::new(&job.task, &job.config) {
+                    let result = learner.run(job.seed, job.learner, &self.trials_done, &self.cancel);
+                    if !result.cancelled {
+                        self.results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(result);
+                        self.learners_done.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+            })
+        });
+        Ok(())
+    }
+
+    pub fn trials_done(&self) -> u64 {
+        self.trials_done.load(Ordering::Relaxed)
+    }
+
+    pub fn learners_done(&self) -> usize {
+        self.learners_done.load(Ordering::Relaxed)
+    }
+
+    /// Asks running learners to stop after their current trial; learners not
+    /// yet started are skipped. Finished results stay.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Takes the results in input order (None for learners that did not finish).
+    pub fn take_results(&self) -> Vec<Option<LearnerResult>> {
+        std::mem::take(&mut *self.results.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::Scene;
+    use crate::ds::{Contact, DsParams, DynamicalSystem, JointLimits};
+    use crate::nac::{LearnMode, ModulationBasis, Reward};
+
+    fn task(goal: [f64; 2]) -> Arc<Task> {
+        let params = DsParams { duration: 1.0, ..DsParams::default() };
+        let ds = DynamicalSystem::new(params, JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(), Contact::Slide).unwrap();
+        let n = ds.n_samples();
+        let basis = ModulationBasis {
+            n,
+            k: 1,
+            s: 2,
+            h: vec![1.0; n],
+            c: vec![0.0; n * 2],
+            sigma: (0..n).flat_map(|_| [0.04, 0.0, 0.0, 0.04]).collect(),
+            mu: vec![1.0, 0.5],
+            component_cov: vec![0.04, 0.0, 0.0, 0.04],
+        };
+        Arc::new(Task {
+            ds,
+            arm: None,
+            scene: Arc::new(Scene::empty()),
+            basis: Arc::new(basis),
+            start: vec![0.0, 0.0],
+            goal: goal.to_vec(),
+            reward: Reward::Reach { c1: 1.0, c2: 100.0 },
+        })
+    }
+
+    fn jobs() -> Vec<Job> {
+        let cfg = Arc::new(NacConfig { mode: LearnMode::Rl, ..NacConfig::default() });
+        (0..6)
+            .map(|i| Job {
+                task: task([0.2 + 0.1 * i as f64, 0.6]),
+                config: cfg.clone(),
+                seed: 11,
+                learner: i,
+            })
+            .collect()
+    }
+
+    fn run(jobs: Vec<Job>, threads: usize) -> Vec<LearnerResult> {
+        let batch = Batch::new(jobs).unwrap();
+        batch.run(Some(threads)).unwrap();
+        batch.take_results().into_iter().map(|r| r.unwrap()).collect()
+    }
+
+    #[test]
+    fn results_do_not_depend_on_threads_or_splits() {
+        let one = run(jobs(), 1);
+        let two = run(jobs(), 2);
+        let mut split = run(jobs()[..2].to_vec(), 2);
+        split.extend(run(jobs()[2..].to_vec(), 1));
+        for ((a, b), c) in one.iter().zip(&two).zip(&split) {
+            assert_eq!(a.rewards, b.rewards);
+            assert_eq!(a.means, b.means);
+            assert_eq!(a.rewards, c.rewards);
+            assert!(a.success);
+        }
+    }
+
+    #[test]
+    fn cancel_skips_the_rest() {
+        let batch = Batch::new(jobs()).unwrap();
+        batch.cancel();
+        batch.run(Some(1)).unwrap();
+        assert_eq!(batch.learners_done(), 0);
+        assert!(batch.take_results().iter().all(|r| r.is_none()));
+    }
+}
