@@ -100,3 +100,69 @@ def _slide(xs, cand, blocks):
             if not blocks(trial):
                 return trial
     return None
+
+
+def modulation(h, c, theta):
+    """m[n] = sum_k h[n,k] (theta_k + c[n,k]) (SPEC 2)."""
+    return np.einsum("nk,nks->ns", h, theta[None, :, :] + c)
+
+
+def nac_trial(
+    h,
+    c,
+    sigma,
+    component_cov,
+    theta,
+    normals,
+    start,
+    goal,
+    ds_args: dict,
+    exploration: str = "episode",
+    sigma_scale: float = 1.0,
+    gamma_d: float = 1.0,
+    weights=(1.0, 100.0, 0.0),
+    reward: str = "reach",
+    blocks=None,
+    in_forbidden=None,
+):
+    """One noisy trial of SPEC 4 (steps 1-4) with given standard normals, with
+    the demonstrated means as trial 1's modulation. Returns (command, R, phis)."""
+    N, K = h.shape
+    s = theta.shape[1]
+    m = modulation(h, c, theta)
+    m1 = m  # the means have not moved yet
+    z = np.asarray(normals, dtype=float)
+    if exploration == "episode":
+        eps = np.empty((K, s))
+        for k in range(K):
+            L = sigma_scale * np.linalg.cholesky(component_cov[k])
+            eps[k] = L @ z[k * s : (k + 1) * s]
+        cmd = m + h @ eps
+        phis = []
+        for k in range(K):
+            S_expl = sigma_scale**2 * component_cov[k]
+            phis.append(np.concatenate([[1.0], np.linalg.solve(S_expl, eps[k])]))
+    else:
+        eps = np.empty((N, s))
+        score = np.empty((N, s))
+        for n in range(N):
+            L = sigma_scale * np.linalg.cholesky(sigma[n])
+            eps[n] = L @ z[n * s : (n + 1) * s]
+            score[n] = np.linalg.solve(sigma_scale**2 * sigma[n], eps[n])
+        cmd = m + eps
+        phis = []
+        for k in range(K):
+            phi = np.zeros(1 + s)
+            for n in range(N - 1):
+                phi += gamma_d**n * np.concatenate([[1.0], h[n, k] * score[n]])
+            phis.append(phi)
+    pos, _, _ = rollout(start, goal, cmd, mode="modulation", blocks=blocks, **ds_args)
+    similarity = sum(np.linalg.norm(cmd[n] - m1[n]) for n in range(N - 1))
+    dist = np.linalg.norm(pos[-1] - goal)
+    c1, c2, c3 = weights
+    if reward == "reach":
+        R = -c1 * similarity - c2 * dist
+    else:
+        inside = sum(bool(in_forbidden(q)) for q in pos)
+        R = -c1 * similarity - c2 * inside - c3 * dist
+    return cmd, R, phis

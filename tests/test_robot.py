@@ -257,3 +257,26 @@ def test_bad_robot_inputs_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="robot"):
         reachrl.DynamicalSystem(robot=arm).rollout(np.zeros(4), np.zeros(4), scene=Scene())
     assert issubclass(URDFError, ValueError)
+
+
+@pytest.mark.parametrize("contact", ["slide", "freeze"])
+def test_blocked_rollout_matches_the_numpy_reference(contact):
+    import reference as ref
+
+    arm = Robot.hoap3()
+    wall = Box(center=[0.25, -0.111, -0.12], size=[0.1, 0.3, 0.01], name="wall")
+    scene = Scene([wall])
+    ds = reachrl.DynamicalSystem(robot=arm, contact=contact)
+    rng = np.random.default_rng(9)
+    start, goal = np.array([0.0, -0.05, 0.0, -0.05]), np.array([1.4, -1.0, 0.3, -0.5])
+    u = rng.normal(scale=0.3, size=(ds.n_samples, 4))
+    traj = ds.rollout(start, goal, u, robot=arm, scene=scene)
+    lim = arm.joint_limits
+    pos, vel, blocked = ref.rollout(
+        start, goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1],
+        contact=contact, blocks=lambda q: arm.in_collision(q, scene),
+    )
+    assert blocked.any()
+    np.testing.assert_array_equal(traj.blocked, blocked)
+    np.testing.assert_allclose(traj.positions, pos, atol=1e-12)
+    np.testing.assert_allclose(traj.velocities, vel, atol=1e-10)

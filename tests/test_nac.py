@@ -1,0 +1,165 @@
+"""The episodic Natural Actor-Critic (eq 15-32) and parallel learners."""
+
+import _thread
+import threading
+
+import numpy as np
+import pytest
+
+import reachrl
+from reachrl import NACConfig, Scene, Box, Task, learn, learn_many
+
+import reference as ref
+
+
+def ds_args(task):
+    ds = task.ds
+    lim = ds.joint_limits
+    return dict(alpha=ds.alpha, beta=ds.beta, dt=ds.dt, T=ds.duration, qmin=lim[:, 0], qmax=lim[:, 1], contact=ds.contact)
+
+
+@pytest.mark.parametrize("exploration", ["episode", "step"])
+@pytest.mark.parametrize("scale", [1.0, 0.7])
+def test_one_trial_matches_the_numpy_reference(blocked_reach, exploration, scale):
+    task = blocked_reach
+    cfg = NACConfig(exploration=exploration, sigma_scale=scale)
+    b = task.basis
+    N, K = b.h.shape
+    s = b.mu.shape[1]
+    rng = np.random.default_rng(5)
+    arm, scene = task.robot, task.scene
+    blocks = lambda q: arm.in_collision(q, scene)
+    hit = 0
+    for _ in range(6):
+        normals = rng.normal(size=(K * s) if exploration == "episode" else (N * s)) * 2.0
+        cmd, R, phis = task._core(cfg).probe_trial(cfg._core(), normals)
+        cmd_ref, R_ref, phis_ref = ref.nac_trial(
+            b.h, b.c, b.sigma, b.component_cov, b.mu, normals, task.start, task.goal, ds_args(task),
+            exploration=exploration, sigma_scale=scale, blocks=blocks,
+        )
+        np.testing.assert_allclose(cmd, cmd_ref, atol=1e-9)
+        assert R == pytest.approx(R_ref, abs=1e-9)
+        assert len(phis) == K
+        for p, pr in zip(phis, phis_ref):
+            np.testing.assert_allclose(p, pr, atol=1e-9, rtol=1e-12)
+        pos, _, blocked = ref.rollout(task.start, task.goal, cmd_ref, mode="modulation", blocks=blocks, **ds_args(task))
+        hit += blocked.any()
+    assert hit > 0  # the reference's contact model (slide) was exercised
+
+
+def test_forbidden_reward_matches_the_reference(blocked_reach):
+    t = blocked_reach
+    hand0 = t.robot.hand_position(t.rollout(mode="modulation").positions)
+    zone = Box(hand0[30], [0.04, 0.04, 0.04], name="zone")
+    task = Task(t.basis, t.start, t.goal, t.ds, t.robot, Scene(t.scene.obstacles, [zone]), reward="forbidden")
+    cfg = NACConfig(c1=1.0, c2=1000.0, c3=1000.0)
+    rng = np.random.default_rng(1)
+    K, s = t.basis.mu.shape
+    for _ in range(4):
+        normals = rng.normal(size=K * s) * 0.3
+        _, R, _ = task._core(cfg).probe_trial(cfg._core(), normals)
+        _, R_ref, _ = ref.nac_trial(
+            t.basis.h, t.basis.c, t.basis.sigma, t.basis.component_cov, t.basis.mu, normals, t.start, t.goal,
+            ds_args(t), weights=(1.0, 1000.0, 1000.0), reward="forbidden",
+            blocks=lambda q: t.robot.in_collision(q, t.scene),
+            in_forbidden=lambda q: task.scene.in_forbidden(t.robot.hand_position(q)),
+        )
+        assert R == pytest.approx(R_ref, abs=1e-9)
+        assert R < -1000  # the hand passed through the zone
+
+
+def test_learner_solves_a_blocked_reach_in_ds_rl_mode(blocked_reach):
+    task = blocked_reach
+    unlearned = task.rollout()
+    assert unlearned.blocked.any() and unlearned.final_distance > 0.3
+    cfg = NACConfig(max_trials=2000)
+    res = learn(task, cfg, seed=3)
+    assert res.success and 1 < res.trials < 500 and res.updates >= 1
+    traj = res.ds_trajectory
+    assert traj.final_distance < cfg.d
+    assert not task.robot.in_collision(traj.positions, task.scene).any()
+    assert len(res.rewards) == res.trials and res.means.shape == task.basis.mu.shape
+    np.testing.assert_allclose(res.ds_hand, task.robot.hand_position(traj.positions), atol=1e-12)
+    assert res.wall_time > 0
+
+
+def test_rl_alone_needs_more_trials_and_lands_the_modulation(blocked_reach):
+    res = learn_many(blocked_reach, NACConfig(mode="rl"), seeds=[0, 1, 2], progress=False)
+    ds_rl = learn_many(blocked_reach, NACConfig(), seeds=[0, 1, 2], progress=False)
+    assert all(r.success for r in res)
+    assert all(r.modulation_trajectory.final_distance < 0.05 for r in res)
+    assert np.mean([r.trials for r in res]) > np.mean([r.trials for r in ds_rl])
+
+
+def test_success_at_once_is_one_trial_without_updates(blocked_reach):
+    t = blocked_reach
+    free = Task(t.basis, t.start, t.goal, t.ds, t.robot, Scene())
+    res = learn(free, seed=0)
+    assert res.success and res.trials == 1 and res.updates == 0 and len(res.rewards) == 1
+
+
+def test_same_seeds_same_results_whatever_threads_and_splits(blocked_reach):
+    cfg = NACConfig(mode="rl", max_trials=600)
+    seeds = [10, 11, 12, 13]
+    one = learn_many(blocked_reach, cfg, seeds, threads=1, progress=False, learners=[0, 1, 2, 3])
+    two = learn_many(blocked_reach, cfg, seeds, threads=2, progress=False, learners=[0, 1, 2, 3])
+    split = learn_many(blocked_reach, cfg, seeds[:1], threads=2, progress=False, learners=[0]) + learn_many(
+        blocked_reach, cfg, seeds[1:], threads=1, progress=False, learners=[1, 2, 3]
+    )
+    single = [learn(blocked_reach, cfg, s, i) for i, s in enumerate(seeds)]
+    for a, b, c, d in zip(one, two, split, single):
+        np.testing.assert_array_equal(a.rewards, b.rewards)
+        np.testing.assert_array_equal(a.rewards, c.rewards)
+        np.testing.assert_array_equal(a.rewards, d.rewards)
+        np.testing.assert_array_equal(a.means, b.means)
+        assert a.trials == b.trials == c.trials == d.trials
+    assert len({r.trials for r in one}) > 1  # different seeds, different runs
+
+
+def test_ctrl_c_keeps_finished_learners(blocked_reach):
+    cfg = NACConfig(mode="rl", max_trials=300, d=1e-6)  # never succeeds: runs to the budget
+    seeds = list(range(200))
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(reachrl.Interrupted) as info:
+        learn_many(blocked_reach, cfg, seeds, threads=2, progress=True)
+    timer.cancel()
+    results = info.value.results
+    assert len(results) == 200
+    finished = [r for r in results if r is not None]
+    assert 0 < len(finished) < 200
+    assert all(r.trials == 300 for r in finished)
+    # what finished is what an uninterrupted run gives
+    first = next(i for i, r in enumerate(results) if r is not None)
+    again = learn(blocked_reach, cfg, seed=seeds[first])
+    np.testing.assert_array_equal(again.rewards, results[first].rewards)
+
+
+def test_bad_configs_raise_value_errors(blocked_reach):
+    for kw in [
+        dict(alpha_learn=-1.0),
+        dict(h=0),
+        dict(sigma_scale=0.0),
+        dict(beta_f=0.0),
+        dict(beta_f=1.5),
+        dict(exploration="white"),
+        dict(max_trials=0),
+        dict(epsilon=float("nan")),
+        dict(c2=-5.0),
+        dict(h=2.5),
+    ]:
+        with pytest.raises(ValueError):
+            NACConfig(**kw)
+    with pytest.raises(ValueError, match="unknown NACConfig key"):
+        NACConfig.from_dict({"alpha": 1.0})
+    t = blocked_reach
+    short = t.ds.__class__(robot=t.robot, duration=1.0)
+    with pytest.raises(ValueError, match="basis has"):
+        Task(t.basis, t.start, t.goal, short, t.robot, t.scene)
+    with pytest.raises(ValueError, match="seed"):
+        learn(t, seed=-1)
+    with pytest.raises(ValueError, match="must match"):
+        learn_many([t, t], NACConfig(), seeds=[1, 2, 3], progress=False)
+    inside = Scene([Box(t.robot.hand_position(t.start), [0.05] * 3)])
+    with pytest.raises(ValueError, match="start configuration is in collision"):
+        learn(Task(t.basis, t.start, t.goal, t.ds, t.robot, inside))
