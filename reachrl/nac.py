@@ -60,9 +60,9 @@ class NACConfig:
     alpha_learn : float
         Actor step (default 8): exploration standard deviations (fisher) or a
         plain learning rate.
-    step_decay : float or None
-        Update count at which the fisher step has halved (default 100); None
-        keeps it constant.
+    step_decay : float
+        Update count at which the fisher step has halved (default 100);
+        ``math.inf`` keeps it constant.
     beta_f : float
         Forgetting factor of eq 31-32 in (0, 1] (default 0.01).
     h : int
@@ -89,7 +89,7 @@ class NACConfig:
     stop: Literal["distance", "convergence"] = "distance"
     sigma_scale: float = 1.0
     alpha_learn: float = 8.0
-    step_decay: float | None = 100.0
+    step_decay: float = 100.0
     beta_f: float = 0.01
     h: int = 5
     epsilon: float = 0.1
@@ -117,13 +117,12 @@ class NACConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"NACConfig.{name} must be a positive integer, got {v!r}")
-        positive = ["sigma_scale", "alpha_learn", "epsilon", "d", "epsilon_r"]
-        if self.step_decay is not None:
-            positive.append("step_decay")
-        for name in positive:
+        for name in ["sigma_scale", "alpha_learn", "epsilon", "d", "epsilon_r"]:
             v = getattr(self, name)
             if not _is_number(v) or not (math.isfinite(v) and v > 0):
                 raise ValueError(f"NACConfig.{name} must be a positive number, got {v!r}")
+        if not _is_number(self.step_decay) or not self.step_decay > 0:
+            raise ValueError(f"NACConfig.step_decay must be positive (inf: constant step), got {self.step_decay!r}")
         for name in ("beta_f", "gamma_d"):
             v = getattr(self, name)
             if not _is_number(v) or not (0 < v <= 1):
@@ -163,7 +162,7 @@ class NACConfig:
             stop=self.stop,
             sigma_scale=float(self.sigma_scale),
             alpha_learn=float(self.alpha_learn),
-            step_decay=math.inf if self.step_decay is None else float(self.step_decay),
+            step_decay=float(self.step_decay),
             beta_f=float(self.beta_f),
             window=int(self.h),
             epsilon=float(self.epsilon),

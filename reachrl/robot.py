@@ -177,6 +177,26 @@ class Robot:
         )
         return IKResult(q, bool(reached), float(residual), int(iterations))
 
+    def ik_posture(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike,
+        rest: ArrayLike,
+        gain: float = 0.2,
+        tolerance: float = 1e-6,
+        max_iterations: int = 500,
+        damping: float = 1e-3,
+    ) -> IKResult:
+        """IK that resolves the arm's redundancy toward the posture ``rest``:
+        resolved-rate steps ``dq = J+ e + (I - J+ J) gain (rest - q)`` from
+        ``q0``. Seeded with the previous sample of a hand path, it follows the
+        path smoothly on one branch of the arm."""
+        tgt = as_array(target, "target", (3,))
+        q, reached, residual, iterations = self._core.ik_posture(
+            tuple(tgt), self._q(q0), self._q(rest), float(gain), float(tolerance), int(max_iterations), float(damping)
+        )
+        return IKResult(q, bool(reached), float(residual), int(iterations))
+
     # -- collision -----------------------------------------------------------
     def in_collision(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
         """Whether a link touches an obstacle; a bool array for ``(M, dof)``."""

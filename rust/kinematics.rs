@@ -408,6 +408,59 @@ impl Chain {
         Ok(best)
     }
 
+    /// IK that also resolves the arm's redundancy: resolved-rate steps
+    /// `dq = J+ e + (I - J+ J) gain (rest - q)` (damped pseudo-inverse `J+`),
+    /// so among the configurations reaching `target` it drifts to the one
+    /// nearest the posture `rest` along the self-motion manifold. Starting
+    /// from the previous sample of a path, it follows the path on one branch.
+    pub fn ik_posture(&self, target: &[f64; 3], q0: &[f64], rest: &[f64], gain: f64, opts: &IkOptions) -> Result<IkSolution, Error> {
+        self.check_q(q0)?;
+        check_vector("rest", rest, self.dof())?;
+        check_vector("target", target, 3)?;
+        if !(gain >= 0.0 && gain.is_finite()) {
+            return Err(invalid(format!("posture gain must be non-negative, got {gain}")));
+        }
+        let n = self.dof();
+        let mut q: Vec<f64> = q0.iter().zip(self.lower.iter().zip(&self.upper)).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
+        let mut poses = vec![Isometry3::identity(); self.links.len()];
+        let mut jac = vec![0.0; 3 * n];
+        let mut pull = vec![0.0; n];
+        let target = Vector3::from(*target);
+        let mut residual = f64::INFINITY;
+        for it in 0..opts.max_iterations {
+            self.link_poses_into(&q, &mut poses);
+            let err = target - self.hand_pose_from(&poses).translation.vector;
+            residual = err.norm();
+            self.jacobian_from(&poses, &mut jac);
+            let mut jjt = Matrix3::identity() * opts.damping * opts.damping;
+            for c in 0..n {
+                let col = Vector3::new(jac[3 * c], jac[3 * c + 1], jac[3 * c + 2]);
+                jjt += col * col.transpose();
+            }
+            let Some(ch) = jjt.cholesky() else { break };
+            let col = |c: usize| Vector3::new(jac[3 * c], jac[3 * c + 1], jac[3 * c + 2]);
+            // Null-space part: pull - J+ J pull.
+            for c in 0..n {
+                pull[c] = gain * (rest[c] - q[c]);
+            }
+            let jpull: Vector3<f64> = (0..n).map(|c| col(c) * pull[c]).sum();
+            let y = ch.solve(&(err - jpull));
+            let mut step2 = 0.0;
+            for c in 0..n {
+                let dq = col(c).dot(&y) + pull[c];
+                let new = (q[c] + dq).clamp(self.lower[c], self.upper[c]);
+                step2 += (new - q[c]).powi(2);
+                q[c] = new;
+            }
+            if residual < opts.tolerance && step2.sqrt() < opts.tolerance {
+                return Ok(IkSolution { q, reached: true, residual, iterations: it });
+            }
+        }
+        self.link_poses_into(&q, &mut poses);
+        residual = residual.min((target - self.hand_pose_from(&poses).translation.vector).norm());
+        Ok(IkSolution { reached: residual < opts.tolerance, q, residual, iterations: opts.max_iterations })
+    }
+
     fn ik_from(&self, target: &[f64; 3], q0: &[f64], opts: &IkOptions) -> IkSolution {
         let n = self.dof();
         let clamp = |q: &mut [f64]| {
@@ -529,6 +582,23 @@ mod tests {
         assert!(sol.reached && sol.residual < 1e-4, "{sol:?}");
         let far = c.ik(&[1.0, 0.0, 0.0], &[0.0; 4], &IkOptions::default()).unwrap();
         assert!(!far.reached && far.residual > 0.5);
+    }
+
+    #[test]
+    fn posture_ik_reaches_and_prefers_the_rest_posture() {
+        let c = hoap3();
+        let target = c.fk(&[1.2, -0.5, 0.4, -1.2]).unwrap().translation.vector;
+        let t = [target.x, target.y, target.z];
+        let opts = IkOptions { max_iterations: 2000, ..IkOptions::default() };
+        let rest_a = [1.4, -0.2, 0.6, -1.0];
+        let rest_b = [1.0, -0.9, -0.2, -1.4];
+        let a = c.ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_a, 0.2, &opts).unwrap();
+        let b = c.ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_b, 0.2, &opts).unwrap();
+        assert!(a.reached && b.reached, "{a:?} {b:?}");
+        let dist = |q: &[f64], r: &[f64]| q.iter().zip(r).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
+        // each lands nearer its own rest posture than the other's solution does
+        assert!(dist(&a.q, &rest_a) < dist(&b.q, &rest_a));
+        assert!(dist(&b.q, &rest_b) < dist(&a.q, &rest_b));
     }
 
     #[test]

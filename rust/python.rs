@@ -308,6 +308,33 @@ impl PyRobot {
         Ok((PyArray1::from_vec(py, sol.q), sol.reached, sol.residual, sol.iterations))
     }
 
+    /// IK resolving redundancy toward `rest`: (q, reached, residual, iterations).
+    #[pyo3(signature = (target, q0, rest, gain = 0.2, tolerance = 1e-6, max_iterations = 500, damping = 1e-3))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik_posture<'py>(
+        &self,
+        py: Python<'py>,
+        target: [f64; 3],
+        q0: PyReadonlyArray1<'py, f64>,
+        rest: PyReadonlyArray1<'py, f64>,
+        gain: f64,
+        tolerance: f64,
+        max_iterations: usize,
+        damping: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, f64, usize)> {
+        if !(tolerance > 0.0 && damping >= 0.0) {
+            return Err(PyValueError::new_err("tolerance must be positive and damping non-negative"));
+        }
+        let opts = IkOptions {
+            tolerance,
+            max_iterations,
+            damping,
+            restarts: 0,
+        };
+        let sol = self.arm.chain.ik_posture(&target, self.q(&q0)?, slice("rest", &rest)?, gain, &opts).map_err(to_py)?;
+        Ok((PyArray1::from_vec(py, sol.q), sol.reached, sol.residual, sol.iterations))
+    }
+
     /// Whether each configuration (M, dof) touches an obstacle of the scene.
     fn in_collision<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, scene: &PyScene) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let (_, data) = rows("q", &qs, self.arm.dof())?;
