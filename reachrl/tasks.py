@@ -99,6 +99,20 @@ def hand_path(start: Float, target: Float, lift: float, peak: float, n: int, des
     return path
 
 
+def over_path(start: Float, target: Float, height: float, via_time: float, n: int) -> Float:
+    """A hand path of ``n`` samples that comes down onto ``target`` from
+    above: minimum-jerk to the point ``height`` metres above the target by
+    ``via_time`` (fraction of the movement), rising while it moves forward,
+    then a minimum-jerk vertical descent."""
+    tau = np.linspace(0.0, 1.0, n)
+    via = np.array([target[0], target[1], target[2] + height])
+    first = min_jerk(tau / via_time)
+    path = start + np.outer(first, via - start)
+    late = tau > via_time
+    path[late, 2] = via[2] + (target[2] - via[2]) * min_jerk((tau[late] - via_time) / (1.0 - via_time))
+    return path
+
+
 def joint_path(arm: Robot, path: Float, start_q: Float) -> Float:
     """Joint angles along a hand path by posture-resolved IK, each sample
     seeded with the previous one, so the arm moves smoothly on one branch."""
@@ -115,18 +129,17 @@ def joint_path(arm: Robot, path: Float, start_q: Float) -> Float:
 
 def ik_free(arm: Robot, target: Float, scene: Scene, seed: Float = REST_POSTURE) -> Float:
     """Collision-aware IK on the demonstrations' branch: the posture-resolved
-    solution reaching ``target`` from ``seed``; if its links touch the scene,
-    the nearest collision-free solution from a deterministic set of perturbed
-    rest postures."""
+    solution reaching ``target`` from ``seed`` if its links are clear of the
+    scene; otherwise, of the solutions from a deterministic set of seeds over
+    the joint ranges, the collision-free one nearest to it."""
     lim = arm.joint_limits
     first = arm.ik_posture(target, np.clip(seed, lim[:, 0], lim[:, 1]), REST_POSTURE, max_iterations=3000)
     if first.reached and not arm.in_collision(first.q, scene):
         return first.q
     rng = np.random.default_rng(12345)
     best = None
-    for _ in range(64):
-        rest = np.clip(REST_POSTURE + rng.normal(scale=0.5, size=arm.dof), lim[:, 0], lim[:, 1])
-        res = arm.ik_posture(target, rest, rest, max_iterations=3000)
+    for q0 in rng.uniform(lim[:, 0], lim[:, 1], size=(256, arm.dof)):
+        res = arm.ik(target, q0=q0, tolerance=1e-7, restarts=0)
         if res.reached and not arm.in_collision(res.q, scene):
             dist = np.linalg.norm(res.q - first.q)
             if best is None or dist < best[0]:
@@ -162,7 +175,8 @@ def box_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
 def chess_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
     """Seeded demonstrations of the chess task from about (0.08, -0.125,
     -0.16): half come horizontally through the front opening, half rise
-    6-9 cm and come down onto the queen from above."""
+    6-9 cm while moving forward and come down onto the queen from above (the
+    hand cannot rise where it starts: it is near the arm's shortest reach)."""
     arm = Robot.hoap3()
     rng = np.random.default_rng(cfg.seed)
     demos = []
@@ -173,7 +187,7 @@ def chess_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
         if i % 2 == 0:
             path = hand_path(start, target, lift=rng.uniform(0.0, 0.01), peak=0.5, n=n)
         else:
-            path = hand_path(start, target, lift=rng.uniform(0.06, 0.09), peak=rng.uniform(0.4, 0.55), n=n, descent=rng.uniform(0.15, 0.25))
+            path = over_path(start, target, height=rng.uniform(0.06, 0.09), via_time=rng.uniform(0.6, 0.75), n=n)
         demos.append(joint_path(arm, path, ik_free(arm, start, Scene([TABLE, TORSO]))))
     return Demonstrations(demos, cfg.dt, arm.joint_names)
 
