@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any, Literal, Sequence
+from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -326,6 +326,7 @@ def learn_many(
     progress: bool = True,
     learners: Sequence[int] | None = None,
     description: str = "learners",
+    on_result: Callable[[int, LearningResult], None] | None = None,
 ) -> list[LearningResult]:
     """Run many independent learners in parallel (rayon, GIL released).
 
@@ -333,9 +334,11 @@ def learn_many(
     has one seed per learner. ``learners`` (default: all 0) are the learner
     indices of the random streams; results depend only on each learner's
     ``(task, config, seed, learner)``, never on ``threads`` or on how a sweep
-    is split into calls. Results come back in input order. With ``progress``
-    a tqdm bar shows learners finished and trials run. Ctrl-C stops the batch
-    and raises :class:`Interrupted` carrying the finished learners' results.
+    is split into calls. Results come back in input order; ``on_result(i,
+    result)`` is also called for each learner as it finishes (to save it at
+    once). With ``progress`` a tqdm bar shows learners finished and trials
+    run. Ctrl-C stops the batch and raises :class:`Interrupted` carrying the
+    finished learners' results.
     """
     seeds = [_seed(s, "seeds[%d]" % i) for i, s in enumerate(seeds)]
     n = len(seeds)
@@ -359,6 +362,14 @@ def learn_many(
         ids,
         threads,
     )
+    results: list[LearningResult | None] = [None] * n
+
+    def collect(pairs) -> None:
+        for i, d in pairs:
+            results[i] = LearningResult._from_core(d, task_list[i], seeds[i], ids[i])
+            if on_result is not None:
+                on_result(i, results[i])
+
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -366,22 +377,17 @@ def learn_many(
         bar = tqdm(total=n, desc=description, unit="learner", leave=False)
     try:
         while not run.wait(0.1):
+            collect(run.take_finished())
             if bar is not None:
                 bar.n = run.learners_done
                 bar.set_postfix(trials=run.trials_done, refresh=False)
                 bar.refresh()
+        collect(run.join())
     except KeyboardInterrupt:
         run.cancel()
-        raw = run.results()
+        collect(run.join())
+        raise Interrupted(results) from None
+    finally:
         if bar is not None:
             bar.close()
-        raise Interrupted(_wrap(raw, task_list, seeds, ids)) from None
-    raw = run.results()
-    if bar is not None:
-        bar.n = n
-        bar.close()
-    return [r for r in _wrap(raw, task_list, seeds, ids) if r is not None]  # all finished
-
-
-def _wrap(raw, tasks, seeds, ids) -> list[LearningResult | None]:
-    return [None if d is None else LearningResult._from_core(d, t, s, i) for d, t, s, i in zip(raw, tasks, seeds, ids)]
+    return results  # type: ignore[return-value]  # every learner finished

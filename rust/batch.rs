@@ -29,6 +29,8 @@ pub struct Batch {
     learners_done: AtomicUsize,
     cancel: AtomicBool,
     results: Mutex<Vec<Option<LearnerResult>>>,
+    /// Indices of finished learners not yet taken, in finishing order.
+    finished: Mutex<Vec<usize>>,
 }
 
 impl Batch {
@@ -44,6 +46,7 @@ impl Batch {
             learners_done: AtomicUsize::new(0),
             cancel: AtomicBool::new(false),
             results: Mutex::new(vec![None; n]),
+            finished: Mutex::new(Vec::new()),
         })
     }
 
@@ -79,6 +82,7 @@ impl Batch {
                     let result = learner.run(job.seed, job.learner, &self.trials_done, &self.cancel);
                     if !result.cancelled {
                         self.results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(result);
+                        self.finished.lock().unwrap_or_else(|p| p.into_inner()).push(i);
                         self.learners_done.fetch_add(1, Ordering::Relaxed);
                     }
                 }
@@ -101,9 +105,19 @@ impl Batch {
         self.cancel.store(true, Ordering::Relaxed);
     }
 
-    /// Takes the results in input order (None for learners that did not finish).
+    /// Takes the results in input order (None for learners that did not
+    /// finish or were already taken).
     pub fn take_results(&self) -> Vec<Option<LearnerResult>> {
-        std::mem::take(&mut *self.results.lock().unwrap_or_else(|p| p.into_inner()))
+        self.finished.lock().unwrap_or_else(|p| p.into_inner()).clear();
+        let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
+        results.iter_mut().map(Option::take).collect()
+    }
+
+    /// Takes the results finished since the last call, with their indices.
+    pub fn take_finished(&self) -> Vec<(usize, LearnerResult)> {
+        let indices = std::mem::take(&mut *self.finished.lock().unwrap_or_else(|p| p.into_inner()));
+        let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
+        indices.into_iter().filter_map(|i| results[i].take().map(|r| (i, r))).collect()
     }
 }
 
@@ -169,6 +183,17 @@ mod tests {
             assert_eq!(a.rewards, c.rewards);
             assert!(a.success);
         }
+    }
+
+    #[test]
+    fn finished_results_can_be_taken_as_they_come() {
+        let batch = Batch::new(jobs()).unwrap();
+        batch.run(Some(2)).unwrap();
+        let mut got: Vec<usize> = batch.take_finished().into_iter().map(|(i, _)| i).collect();
+        got.sort();
+        assert_eq!(got, (0..6).collect::<Vec<_>>());
+        assert!(batch.take_finished().is_empty());
+        assert!(batch.take_results().iter().all(|r| r.is_none()));
     }
 
     #[test]

@@ -6,8 +6,8 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
-use parry3d_f64::query;
-use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, Shape};
+use parry3d_f64::query::{self, PointQuery};
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape};
 
 use crate::ds::Obstruction;
 use crate::error::{invalid, Error};
@@ -15,10 +15,16 @@ use crate::kinematics::{Chain, Primitive};
 
 /// A parry shape for a primitive; parry's cylinder runs along y, so a
 /// cylinder also gets the rotation that turns its axis onto z.
+///
+/// A capsule is kept as its core segment and radius: two shapes touch when
+/// the distance between their cores is at most the sum of their radii. GJK
+/// on the segment (a polytope) converges in a few exact steps, where GJK on
+/// the round capsule iterates toward its curved surface: this is most of the
+/// cost of a collision query.
 enum ParryShape {
     Cuboid(Cuboid),
     Ball(Ball),
-    Capsule(Capsule),
+    Capsule(Segment, f64),
     Cylinder(Cylinder),
 }
 
@@ -42,7 +48,7 @@ impl ParryShape {
             Primitive::Capsule { radius, length } => {
                 let r = positive("capsule radius", *radius)?;
                 let h = 0.5 * length.max(0.0);
-                ParryShape::Capsule(Capsule::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h), r))
+                ParryShape::Capsule(Segment::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h)), r)
             }
             Primitive::Cylinder { radius, length } => ParryShape::Cylinder(Cylinder::new(
                 0.5 * positive("cylinder length", *length)?,
@@ -59,14 +65,79 @@ impl ParryShape {
         }
     }
 
-    fn shape(&self) -> &dyn Shape {
+    /// The shape without its rounding margin.
+    fn core(&self) -> &dyn Shape {
         match self {
             ParryShape::Cuboid(s) => s,
             ParryShape::Ball(s) => s,
-            ParryShape::Capsule(s) => s,
+            ParryShape::Capsule(s, _) => s,
             ParryShape::Cylinder(s) => s,
         }
     }
+
+    /// The rounding radius around the core (a capsule's radius, else 0).
+    fn margin(&self) -> f64 {
+        match self {
+            ParryShape::Capsule(_, r) => *r,
+            _ => 0.0,
+        }
+    }
+
+    fn aabb(&self, pose: &Isometry3<f64>) -> Aabb {
+        self.core().compute_aabb(pose).loosened(self.margin())
+    }
+
+    fn contains_point(&self, pose: &Isometry3<f64>, point: &Point3<f64>) -> bool {
+        match self {
+            ParryShape::Capsule(seg, r) => seg.distance_to_point(pose, point, true) <= *r,
+            _ => self.core().contains_point(pose, point),
+        }
+    }
+}
+
+/// Capsule against box, decided without GJK where that is easy: the core
+/// segment in the box's frame against the box grown by the radius. Returns
+/// Some(verdict) when the cheap tests settle it, None otherwise.
+fn capsule_box_quick(pa: &Isometry3<f64>, seg: &Segment, r: f64, pb: &Isometry3<f64>, cuboid: &Cuboid) -> Option<bool> {
+    let to_box = pb.inv_mul(pa);
+    let (a, b) = (to_box * seg.a, to_box * seg.b);
+    let h = cuboid.half_extents;
+    // Separated along a box axis by more than the radius: a separating plane.
+    for i in 0..3 {
+        if (a[i] > h[i] + r && b[i] > h[i] + r) || (a[i] < -h[i] - r && b[i] < -h[i] - r) {
+            return Some(false);
+        }
+    }
+    // An end point within the radius of the box: touching.
+    let near = |p: &Point3<f64>| {
+        let d = Vector3::new((p.x.abs() - h.x).max(0.0), (p.y.abs() - h.y).max(0.0), (p.z.abs() - h.z).max(0.0));
+        d.norm_squared() <= r * r
+    };
+    if near(&a) || near(&b) {
+        return Some(true);
+    }
+    None
+}
+
+/// Whether two placed shapes touch or overlap (exact).
+fn touching(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> bool {
+    if let (ParryShape::Capsule(seg, r), ParryShape::Cuboid(cuboid)) = (a, b) {
+        if let Some(verdict) = capsule_box_quick(pa, seg, *r, pb, cuboid) {
+            return verdict;
+        }
+    }
+    let margin = a.margin() + b.margin();
+    if margin > 0.0 {
+        query::distance(pa, a.core(), pb, b.core()).map_or(true, |d| d <= margin)
+    } else {
+        query::intersection_test(pa, a.core(), pb, b.core()).unwrap_or(true)
+    }
+}
+
+/// Distance between two placed shapes, 0 when they touch or overlap.
+fn separation(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
+    let d = query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0);
+    (d - a.margin() - b.margin()).max(0.0)
 }
 
 /// A primitive placed in the world, with its bounding box.
@@ -81,7 +152,7 @@ impl Placed {
     fn new(name: String, prim: &Primitive, pose: Isometry3<f64>) -> Result<Self, Error> {
         let shape = ParryShape::new(prim)?;
         let pose = pose * shape.correction();
-        let aabb = shape.shape().compute_aabb(&pose);
+        let aabb = shape.aabb(&pose);
         Ok(Self { name, shape, pose, aabb })
     }
 }
@@ -144,7 +215,7 @@ impl Scene {
     pub fn in_forbidden(&self, point: &Point3<f64>) -> bool {
         self.forbidden
             .iter()
-            .any(|f| f.aabb.contains_local_point(point) && f.shape.shape().contains_point(&f.pose, point))
+            .any(|f| f.aabb.contains_local_point(point) && f.shape.contains_point(&f.pose, point))
     }
 }
 
@@ -209,10 +280,9 @@ impl Arm {
     fn collides(&self, poses: &[Isometry3<f64>], scene: &Scene, first_moved: usize) -> bool {
         for ls in self.shapes.iter().filter(|s| s.last_dof >= first_moved) {
             let pose = poses[ls.link] * ls.local;
-            let shape = ls.shape.shape();
-            let aabb = shape.compute_aabb(&pose);
+            let aabb = ls.shape.aabb(&pose);
             for ob in &scene.obstacles {
-                if aabb.intersects(&ob.aabb) && query::intersection_test(&pose, shape, &ob.pose, ob.shape.shape()).unwrap_or(true) {
+                if aabb.intersects(&ob.aabb) && touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
                     return true;
                 }
             }
@@ -243,8 +313,7 @@ impl Arm {
         for ls in &self.shapes {
             let pose = poses[ls.link] * ls.local;
             for ob in &scene.obstacles {
-                let d = query::distance(&pose, ls.shape.shape(), &ob.pose, ob.shape.shape()).unwrap_or(0.0);
-                best = best.min(d.max(0.0));
+                best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
             }
         }
         Ok(best)
@@ -256,9 +325,9 @@ impl Arm {
         let mut out = Vec::new();
         for ls in &self.shapes {
             let pose = poses[ls.link] * ls.local;
-            let aabb = ls.shape.shape().compute_aabb(&pose);
+            let aabb = ls.shape.aabb(&pose);
             for ob in &scene.obstacles {
-                if aabb.intersects(&ob.aabb) && query::intersection_test(&pose, ls.shape.shape(), &ob.pose, ob.shape.shape()).unwrap_or(true) {
+                if aabb.intersects(&ob.aabb) && touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
                     let t = Touch {
                         link: ls.link_name.clone(),
                         obstacle: ob.name.clone(),

@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::{check_vector, invalid, Error};
 
@@ -324,7 +324,8 @@ impl Chain {
             if let Some(d) = joint.dof {
                 current *= match joint.kind {
                     JointKind::Prismatic => Isometry3::translation(joint.axis.x * q[d], joint.axis.y * q[d], joint.axis.z * q[d]),
-                    _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::new(joint.axis * q[d])),
+                    // `axis` is a unit vector (normalised at load), so one sin_cos of q/2 suffices.
+                    _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_unchecked(joint.axis), q[d])),
                 };
             }
             poses[j + 1] = current;

@@ -670,20 +670,31 @@ impl PyBatchRun {
         self.batch.cancel();
     }
 
-    /// Joins the workers and returns the results in input order (None: not finished).
-    fn results<'py>(&self, py: Python<'py>) -> PyResult<Vec<Option<Bound<'py, PyDict>>>> {
+    /// Results finished since the last call, as (index, result) pairs.
+    fn take_finished<'py>(&self, py: Python<'py>) -> PyResult<Vec<(usize, Bound<'py, PyDict>)>> {
+        let jobs = self.batch.jobs();
+        self.batch
+            .take_finished()
+            .into_iter()
+            .map(|(i, r)| Ok((i, result_dict(py, r, &jobs[i].task.basis)?)))
+            .collect()
+    }
+
+    /// Waits for the workers to end and returns the results not taken yet,
+    /// as (index, result) pairs.
+    fn join<'py>(&self, py: Python<'py>) -> PyResult<Vec<(usize, Bound<'py, PyDict>)>> {
         let handle = self.handle.lock().map_err(|_| PyValueError::new_err("batch state poisoned"))?.take();
         if let Some(h) = handle {
             py.detach(|| h.join())
                 .map_err(|_| PyValueError::new_err("a learner thread panicked"))?
                 .map_err(to_py)?;
         }
-        let bases: Vec<Arc<ModulationBasis>> = self.batch.jobs().iter().map(|j| j.task.basis.clone()).collect();
+        let jobs = self.batch.jobs();
         self.batch
             .take_results()
             .into_iter()
-            .zip(bases)
-            .map(|(r, b)| r.map(|r| result_dict(py, r, &b)).transpose())
+            .enumerate()
+            .filter_map(|(i, r)| r.map(|r| result_dict(py, r, &jobs[i].task.basis).map(|d| (i, d))))
             .collect()
     }
 }
