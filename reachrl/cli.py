@@ -1,71 +1,189 @@
-"""The ``reachrl`` command line."""
+"""The ``reachrl`` command line: a quick demonstration and the paper's experiments."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from .ds import DynamicalSystem
-from .results import write_json
+from . import experiments, plots, tasks
+from .config import ConfigError, default_config, load_config
+from .nac import Interrupted, learn
+from .results import write_json, write_npz
 
 DESCRIPTION = """\
 reachrl: improve demonstrated robot reaching movements by reinforcement
-learning (Guenter, Hersch, Calinon & Billard 2007).
+learning (Guenter, Hersch, Calinon & Billard 2007) on the HOAP-3 arm.
 
-Every command writes its results (JSON, npz) and figures to --out DIR,
-default ./results/<command>."""
+  reachrl demo box         one learner on the box task, in seconds
+  reachrl experiment fig7  a figure of the paper's section 3 (see below)
+
+Every command writes its results (JSON summary, npz arrays) and figures (PNG
+and PDF) to --out DIR, default ./results/<command>. Experiments save each
+learner as it finishes: run the same command again to resume after Ctrl-C."""
+
+EXPERIMENT_HELP = """\
+experiments (the paper's section 3, synthetic demonstrations):
+  fig7      box task, 12 runs: Fig 6 (paths in 3D) and Fig 7 (reward curves,
+            distance stop vs convergence stop)
+  fig8      box task, the plate moved over a 5 x 5 grid, 4 runs a point: Fig 8
+  fig9      box task, RL alone, 23 starts x 22 runs: Figs 9, 10, 11
+  fig15     box task, dynamical system + RL, same starts: Fig 15
+  fig13     chess task, 23 starts x 11 runs: Figs 12, 13, 14
+  variants  the paper's literal rules (per-step noise, plain step, freezing
+            contact), each alone on the box task beside the defaults
+  all       all of the above, each under OUT/<name>"""
 
 
-def _demo_ds(args: argparse.Namespace) -> int:
-    """A rollout of the unmodulated dynamical system on built-in defaults."""
-    limits = np.radians([[-90, 150], [-95, 0], [-90, 90], [-114, 0]])
-    ds = DynamicalSystem(alpha=16.0, beta=4.0, dt=0.02, duration=2.0, joint_limits=limits)
-    start = np.radians([40.0, -10.0, 0.0, -20.0])
-    goal = np.radians([10.0, -40.0, 20.0, -80.0])
-    # A bell-shaped modulation that lifts the shoulder early in the movement.
-    t = ds.times
-    bump = np.exp(-0.5 * ((t - 0.5) / 0.2) ** 2)
-    modulation = np.outer(bump, [-1.0, 0.0, 0.0, 0.0])
-    traj = ds.rollout(start, goal, modulation)
+def _config(args: argparse.Namespace, task: str):
+    if args.config is None:
+        return default_config(task)
+    cfg = load_config(args.config, task=task)
+    if cfg.task != task:
+        raise ConfigError(f"{args.config} configures the {cfg.task} task, but this command runs the {task} task")
+    return cfg
+
+
+def _demo(args: argparse.Namespace) -> int:
     out = Path(args.out or "results/demo")
+    t0 = time.perf_counter()
+    if args.task == "ds":
+        return _demo_ds(out)
+    cfg = _config(args, args.task)
+    task = tasks.box_task(config=cfg) if args.task == "box" else tasks.chess_task(start=tasks.chess_starts()[-1], config=cfg)
+    build = time.perf_counter() - t0
+    unlearned = task.rollout()
+    res = learn(task, cfg.nac, seed=args.seed)
+    hand_goal = task.robot.hand_position(task.goal)
+    ds_hand_error = float(np.linalg.norm(res.ds_hand[-1] - hand_goal))
     summary = {
-        "command": "demo ds",
-        "start": start,
-        "goal": goal,
-        "final_position": traj.final_position,
-        "final_distance": traj.final_distance,
-        "steps": ds.n_samples - 1,
+        "command": f"demo {args.task}",
+        "seed": args.seed,
+        "success": res.success,
+        "trials": res.trials,
+        "updates": res.updates,
+        "unlearned_final_distance_rad": unlearned.final_distance,
+        "final_distance_rad": res.ds_trajectory.final_distance,
+        "hand_distance_m": ds_hand_error,
+        "learning_time_s": res.wall_time,
+        "setup_time_s": build,
+        "means": res.means,
     }
-    path = write_json(out / "demo_ds.json", summary)
-    print(f"DS rollout of {ds.n_samples - 1} steps, 4 joints")
-    print("  ended at (deg):", np.array2string(np.degrees(traj.final_position), precision=2))
-    print("  goal     (deg):", np.array2string(np.degrees(goal), precision=2))
-    print(f"  distance to goal: {traj.final_distance:.5f} rad")
-    print(f"  saved {path}")
+    write_json(out / f"demo_{args.task}.json", summary)
+    write_npz(out / f"demo_{args.task}.npz", rewards=res.rewards, ds_positions=res.ds_trajectory.positions, ds_hand=res.ds_hand, modulation_hand=res.modulation_hand)
+    record = {"trials": res.trials, "ds_hand": res.ds_hand, "modulation_hand": res.modulation_hand}
+    plots.fig6(task, task.robot.hand_position(unlearned.positions), record, record, path=out / f"demo_{args.task}")
+    print(f"{args.task} task, mode {cfg.nac.mode}, seed {args.seed}")
+    print(f"  unlearned movement ends {unlearned.final_distance:.3f} rad from the goal (blocked: {bool(unlearned.blocked.any())})")
+    print(f"  {'solved' if res.success else 'NOT solved'} after {res.trials} trials ({res.updates} updates) in {1000 * res.wall_time:.1f} ms")
+    print(f"  learned movement ends {res.ds_trajectory.final_distance:.4f} rad / {1000 * ds_hand_error:.1f} mm from the goal")
+    print(f"  saved {out / f'demo_{args.task}.json'} and {out / f'demo_{args.task}.png'}")
+    return 0 if res.success else 1
+
+
+def _demo_ds(out: Path) -> int:
+    """One rollout of the unmodulated dynamical system on built-in defaults."""
+    from .ds import DynamicalSystem
+
+    ds = DynamicalSystem(joint_limits=np.radians([[-90, 150], [-95, 0], [-90, 90], [-114, 0]]))
+    start, goal = np.radians([40.0, -10.0, 0.0, -20.0]), np.radians([10.0, -40.0, 20.0, -80.0])
+    traj = ds.rollout(start, goal)
+    write_json(out / "demo_ds.json", {"command": "demo ds", "start": start, "goal": goal, "final_position": traj.final_position, "final_distance": traj.final_distance})
+    print(f"DS rollout of {ds.n_samples - 1} steps ends {traj.final_distance:.5f} rad from the goal; saved {out / 'demo_ds.json'}")
     return 0
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    out = Path(args.out or f"results/{args.name}")
+    config = None
+    if args.config is not None:
+        config = load_config(args.config)
+    t0 = time.perf_counter()
+    try:
+        summary = experiments.run(
+            args.name, out, config, seed=args.seed, threads=args.threads, runs=args.runs, quick=args.quick, progress=not args.no_progress
+        )
+    except Interrupted as exc:
+        print(f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr)
+        return 130
+    print(_describe(args.name, summary))
+    print(f"  {time.perf_counter() - t0:.1f} s; results in {out}")
+    return 0
+
+
+def _describe(name: str, s: dict) -> str:
+    def line(label: str, st: dict) -> str:
+        return f"  {label}: {st['solved']}/{st['runs']} solved, median {st['median_trials']:.0f}, mean {st['mean_trials']:.0f} trials"
+
+    if name == "all":
+        return "all experiments: " + ", ".join(f"{k} {v:.0f} s" for k, v in s["parts"].items())
+    if name == "fig7":
+        return "fig7 (box task)\n" + line("distance stop", s["distance_stop"]) + "\n" + line("convergence stop", s["convergence_stop"])
+    if name == "fig8":
+        return f"fig8: {s['positions_mostly_solved']} of {s['valid_positions']} usable plate positions mostly solved"
+    if name == "variants":
+        return "variants (box task)\n" + "\n".join(line(k, v) for k, v in s["variants"].items())
+    return f"{name}\n" + line("all starts", s["overall"])
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    pass
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="reachrl", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = argparse.ArgumentParser(prog="reachrl", description=DESCRIPTION, formatter_class=_Formatter)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    demo = sub.add_parser("demo", help="run one small example in seconds and save its result")
-    demo.add_argument("task", choices=["ds"], help="ds: one rollout of the modulated dynamical system")
+
+    demo = sub.add_parser(
+        "demo",
+        help="one learner on a task, in seconds: prints a summary, saves JSON and a figure",
+        description="Run one learner on a task with its shipped (or --config) settings and save the result.",
+        formatter_class=_Formatter,
+    )
+    demo.add_argument("task", choices=["box", "chess", "ds"], help="box: the box task; chess: the chess task from the right; ds: one rollout of the dynamical system")
     demo.add_argument("--out", metavar="DIR", help="where results go (default ./results/demo)")
-    demo.set_defaults(func=_demo_ds)
+    demo.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    demo.add_argument("--config", metavar="FILE.toml", help="settings over the task's defaults (see reachrl/configs/)")
+    demo.set_defaults(func=_demo)
+
+    exp = sub.add_parser(
+        "experiment",
+        help="reproduce a figure of the paper's section 3",
+        description="Run one of the paper's experiments and write its results and figures.",
+        epilog=EXPERIMENT_HELP,
+        formatter_class=_Formatter,
+    )
+    exp.add_argument("name", choices=[*experiments.EXPERIMENTS, "all"], metavar="NAME", help="fig7, fig8, fig9, fig15, fig13, variants or all")
+    exp.add_argument("--runs", type=int, metavar="N", help="learners per point (default: the paper's counts)")
+    exp.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
+    exp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    exp.add_argument("--out", metavar="DIR", help="where results go (default ./results/NAME)")
+    exp.add_argument("--config", metavar="FILE.toml", help="settings over the task's defaults")
+    exp.add_argument("--quick", action="store_true", help="few runs, starts and trials: a quick look in seconds")
+    exp.add_argument("--no-progress", action="store_true", help="no progress bars")
+    exp.set_defaults(func=_experiment)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    for name in ("runs", "threads"):
+        v = getattr(args, name, None)
+        if v is not None and v < 1:
+            parser.error(f"--{name} must be at least 1, got {v}")
+    if getattr(args, "seed", 0) < 0:
+        parser.error(f"--seed must be non-negative, got {args.seed}")
     try:
         return int(args.func(args))
-    except (ValueError, FileNotFoundError) as exc:
+    except FileNotFoundError as exc:
+        print(f"reachrl: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # ConfigError included
         print(f"reachrl: error: {exc}", file=sys.stderr)
         return 2
 

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._arrays import Float, as_array
@@ -76,7 +76,10 @@ class NACConfig:
     gamma_d : float
         Discount of the step-exploration basis (eq 25), default 1.
     h_r, epsilon_r : int, float
-        Window and threshold of the reward-convergence stop.
+        Window (in updates, default 20) and threshold (default 5.0) of the
+        reward-convergence stop. It watches the noise-free reward of the
+        current means, evaluated after every update (the paper's
+        ``r_q(xi^s)``); the trials' own rewards carry the exploration noise.
     c1, c2, c3 : float or None
         Reward weights (eq 16: c1, c2; eq 33: c1, c2, c3); None takes the task
         kind's default (reach: 1, 100; forbidden: 1, 1000, 1000).
@@ -96,7 +99,7 @@ class NACConfig:
     d: float = 0.05
     max_trials: int = 10_000
     gamma_d: float = 1.0
-    h_r: int = 50
+    h_r: int = 20
     epsilon_r: float = 5.0
     c1: float | None = None
     c2: float | None = None
@@ -248,7 +251,10 @@ class LearningResult:
     succeed at once (then ``updates == 0``), otherwise 1 + the noisy trials.
     ``updates`` counts the trials after which a mean moved (each followed by a
     success test). ``rewards[q]`` is the reward of trial q + 1 (trial 1: the
-    noiseless demonstrated command). The trajectories are the final means'
+    noiseless demonstrated command). ``evaluation_trials`` and
+    ``evaluation_rewards`` hold the noise-free reward of the means at trial 1
+    and, with the convergence stop, after every update. The trajectories are
+    the final means'
     dynamical-system and modulation-only rollouts; ``*_hand`` their hand
     points (None without a robot).
     """
@@ -257,6 +263,8 @@ class LearningResult:
     trials: int
     updates: int
     rewards: Float
+    evaluation_trials: NDArray[np.int64]
+    evaluation_rewards: Float
     means: Float
     ds_trajectory: Trajectory
     modulation_trajectory: Trajectory
@@ -278,6 +286,8 @@ class LearningResult:
             trials=int(d["trials"]),
             updates=int(d["updates"]),
             rewards=d["rewards"],
+            evaluation_trials=d["evaluation_trials"].astype(np.int64),
+            evaluation_rewards=d["evaluation_rewards"],
             means=d["means"],
             ds_trajectory=traj("ds"),
             modulation_trajectory=traj("modulation"),

@@ -137,3 +137,191 @@ def fig5(qmin: float = -1.0, qmax: float = 1.0, path: str | os.PathLike[str] | N
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+# -- the experiments' figures (section 3) --------------------------------------
+def _draw_box(ax, box, color: str, alpha: float = 0.25) -> None:
+    """A (possibly yawed) box as translucent faces on a 3D axis."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    h = np.asarray(box.size, dtype=float) / 2
+    r, p, y = box.rpy
+    cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
+    R = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]) @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]) @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    corners = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * h
+    pts = corners @ R.T + np.asarray(box.center)
+    faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
+    ax.add_collection3d(Poly3DCollection([pts[f] for f in faces], facecolor=color, edgecolor="k", linewidths=0.3, alpha=alpha))
+
+
+def _scene_axes(ax, task, title: str) -> None:
+    for box in task.scene.obstacles:
+        if box.name in ("table", "torso"):
+            continue
+        _draw_box(ax, box, "tab:orange" if box.name == "plate" else "tab:brown")
+    for box in task.scene.forbidden:
+        _draw_box(ax, box, "tab:red", alpha=0.15)
+    goal = task.robot.hand_position(task.goal)
+    ax.scatter(*goal, color="k", s=25)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title)
+
+
+def fig6(task, unlearned_hand, distance_run: dict, convergence_run: dict, path=None) -> Figure:
+    """The paper's Fig 6: left, the unlearned dynamical-system hand path
+    (dotted), the learned one (thick) and the learned modulation's path
+    (thin) of a distance-stopped learner; right, the same for a learner
+    stopped by reward convergence, whose modulation path reaches the goal."""
+    fig = plt.figure(figsize=(11, 5))
+    for i, (run, title) in enumerate([(distance_run, "distance stop"), (convergence_run, "convergence stop")]):
+        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+        _scene_axes(ax, task, f"{title}: {int(run['trials'])} trials")
+        ax.plot(*unlearned_hand.T, ":", color="0.3", label="DS alone (unlearned)")
+        ax.plot(*run["ds_hand"].T, color="tab:blue", lw=2.5, label=r"learned $\xi^s$")
+        ax.plot(*run["modulation_hand"].T, color="tab:green", lw=1, label=r"learned $\xi^m$")
+        ax.view_init(elev=20, azim=-60)
+        if i == 0:
+            ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _padded_mean(rewards: Sequence[np.ndarray]) -> np.ndarray:
+    n = max(len(r) for r in rewards)
+    return np.mean([np.pad(r, (0, n - len(r)), mode="edge") for r in rewards], axis=0)
+
+
+def _evaluation_curve(run: dict, n: int) -> np.ndarray:
+    """The noise-free reward of a run's means at every trial 1..n (a step
+    function between evaluations, held after the last)."""
+    trials, values = run["evaluation_trials"], run["evaluation_rewards"]
+    idx = np.searchsorted(trials, np.arange(1, n + 1), side="right") - 1
+    return values[np.clip(idx, 0, len(values) - 1)]
+
+
+def fig7(distance_runs: Sequence[dict], convergence_runs: Sequence[dict], path=None) -> Figure:
+    """The paper's Fig 7: the reward during learning, mean over learners:
+    the trials' rewards (thin, each run padded with its last) and the
+    noise-free reward of the current means (thick, convergence-stopped
+    runs), with the mean trials of the distance stop (a) and of the
+    convergence stop (b)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    conv = _padded_mean([r["rewards"] for r in convergence_runs])
+    n = len(conv)
+    means = np.mean([_evaluation_curve(r, n) for r in convergence_runs], axis=0)
+    ax.plot(np.arange(1, n + 1), conv, color="tab:blue", lw=0.5, alpha=0.5, label="trial reward (convergence stop)")
+    ax.plot(np.arange(1, n + 1), means, color="tab:blue", lw=2, label="reward of the means (convergence stop)")
+    dist = _padded_mean([r["rewards"] for r in distance_runs])
+    ax.plot(np.arange(1, len(dist) + 1), dist, color="tab:green", lw=1, label="trial reward (distance stop)")
+    a = np.mean([r["trials"] for r in distance_runs])
+    b = np.mean([r["trials"] for r in convergence_runs])
+    ax.axvline(a, color="k", ls="--", lw=1)
+    ax.axvline(b, color="k", ls=":", lw=1)
+    ax.text(a, ax.get_ylim()[0], " (a)", va="bottom")
+    ax.text(b, ax.get_ylim()[0], " (b)", va="bottom")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("reward (mean over runs)")
+    ax.set_title(f"reward during learning; (a) {a:.0f}, (b) {b:.0f} mean trials")
+    ax.legend()
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def fig8(side: np.ndarray, up: np.ndarray, mean_trials: np.ndarray, solved: np.ndarray, path=None) -> Figure:
+    """The paper's Fig 8: mean trials to a solution for each plate position
+    (grey: the position is not usable), with the solved fraction written in."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    step = (side[0, 1] - side[0, 0]) if side.shape[1] > 1 else 0.01
+    extent = [100 * (side.min() - step / 2), 100 * (side.max() + step / 2), 100 * (up.min() - step / 2), 100 * (up.max() + step / 2)]
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
+    im = ax.imshow(np.ma.masked_invalid(mean_trials), origin="lower", extent=extent, cmap=cmap)
+    for i in range(side.shape[0]):
+        for j in range(side.shape[1]):
+            if np.isfinite(solved[i, j]):
+                ax.text(100 * side[i, j], 100 * up[i, j], f"{solved[i, j]:.0%}", ha="center", va="center", fontsize=7, color="w")
+    fig.colorbar(im, ax=ax, label="mean trials")
+    ax.set_xlabel("plate offset across the path [cm]")
+    ax.set_ylabel("plate offset up [cm]")
+    ax.set_title("trials to a solution by plate position")
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def sweep_statistics(groups: Sequence[Sequence[dict]], title: str, path=None) -> Figure:
+    """Figs 9, 13, 15: mean and standard deviation of the trials to a
+    solution for each start (failures count as the trial budget)."""
+    trials = [np.array([r["trials"] for r in g]) for g in groups]
+    x = np.arange(1, len(groups) + 1)
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    ax.errorbar(x, [t.mean() for t in trials], yerr=[t.std() for t in trials], fmt="o-", capsize=3)
+    ax.set_xticks(x)
+    ax.set_xlabel("start position")
+    ax.set_ylabel("trials")
+    ax.set_title(title)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def trajectory_panels(task_list, groups, selected: Sequence[int], key: str, title: str, path=None) -> Figure:
+    """Figs 10 and 12: the solved learners' final hand paths for selected
+    starts (1-based), in 3D with the scene."""
+    cols = 3
+    rows = int(np.ceil(len(selected) / cols))
+    fig = plt.figure(figsize=(4.2 * cols, 3.8 * rows))
+    for i, start in enumerate(selected):
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        task, group = task_list[start - 1], groups[start - 1]
+        solved = [r for r in group if bool(r["success"])]
+        _scene_axes(ax, task, f"{title}: start {start:02d} ({len(solved)}/{len(group)})")
+        for r in solved:
+            ax.plot(*r[key].T, lw=0.8)
+        ax.view_init(elev=20, azim=-60)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def histograms(groups, selected: Sequence[int], max_trials: int, path=None) -> Figure:
+    """Figs 11 and 14: histograms of the trials of every run for selected starts."""
+    cols = 3
+    rows = int(np.ceil(len(selected) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
+    for ax in axes.flat[len(selected):]:
+        ax.set_visible(False)
+    for ax, start in zip(axes.flat, selected):
+        t = [r["trials"] for r in groups[start - 1]]
+        ax.hist(t, bins=np.linspace(0, max_trials, 21), color="tab:blue")
+        ax.set_title(f"start {start:02d}")
+        ax.set_xlabel("trials")
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def variant_bars(rows: dict, path=None) -> Figure:
+    """Solved learners and median trials of each variant of the learner."""
+    names = list(rows)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.5))
+    a.barh(names, [rows[n]["solved"] / rows[n]["runs"] for n in names], color="tab:green")
+    a.set_xlabel("solved fraction")
+    a.set_xlim(0, 1)
+    b.barh(names, [rows[n]["median_trials"] for n in names], color="tab:blue")
+    b.set_xlabel("median trials")
+    b.set_xscale("log")
+    b.set_yticklabels([])
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig

@@ -56,7 +56,8 @@ pub enum LearnMode {
 pub enum Stop {
     /// As soon as the success test passes after an update.
     Distance,
-    /// When the rewards have converged: mean `|R_q - R_{q-tau}|`, tau = 1..h_r, below epsilon_r.
+    /// When the noise-free reward of the means has converged over the last h_r
+    /// updates: mean `|R_u - R_{u-tau}|`, tau = 1..h_r, below epsilon_r.
     Convergence,
 }
 
@@ -92,7 +93,8 @@ pub struct NacConfig {
     pub max_trials: usize,
     /// Discount gamma_d of the step-exploration basis (eq 25).
     pub gamma_d: f64,
-    /// Window h_r and threshold epsilon_r of the reward-convergence stop.
+    /// Window h_r (in updates) and threshold epsilon_r of the reward-convergence
+    /// stop, applied to the noise-free reward of the means after every update.
     pub conv_window: usize,
     pub conv_epsilon: f64,
 }
@@ -114,7 +116,7 @@ impl Default for NacConfig {
             d: 0.05,
             max_trials: 10_000,
             gamma_d: 1.0,
-            conv_window: 50,
+            conv_window: 20,
             conv_epsilon: 5.0,
         }
     }
@@ -301,6 +303,9 @@ pub struct LearnerResult {
     pub updates: usize,
     /// Reward of every trial; `rewards[0]` is the noiseless demonstrated command's.
     pub rewards: Vec<f64>,
+    /// (trial, noise-free reward of the means) at trial 1 and, with the
+    /// convergence stop, after every update (also at a distance stop's success).
+    pub evaluations: Vec<(usize, f64)>,
     /// Final means `theta` (K x s, row-major).
     pub means: Vec<f64>,
     /// Final rollouts of the current means: dynamical system and modulation only.
@@ -621,21 +626,23 @@ impl<'a> Learner<'a> {
         t.ds.rollout_into(&t.start, &t.goal, u, mode, &mut self.blocker, &mut self.ws, traj);
     }
 
-    /// Reward of the command `u` (noisy or not) whose rollout is in `self.traj`.
-    fn reward(&mut self, noisy: bool) -> f64 {
+    /// Reward of the command (noisy or not) whose rollout is in `self.traj`
+    /// (or `self.test_traj` when `on_test`).
+    fn reward(&mut self, noisy: bool, on_test: bool) -> f64 {
         let s = self.task.basis.s;
         let n = self.task.basis.n;
         let u = if noisy { &self.r_cmd } else { &self.m };
+        let traj = if on_test { &self.test_traj } else { &self.traj };
         let mut similarity = 0.0;
         for step in 0..n - 1 {
             let row = step * s..(step + 1) * s;
             similarity += euclidean(&u[row.clone()], &self.m1[row]);
         }
-        let dist = self.traj.final_distance(&self.task.goal);
+        let dist = traj.final_distance(&self.task.goal);
         match self.task.reward {
             Reward::Reach { c1, c2 } => -c1 * similarity - c2 * dist,
             Reward::Forbidden { c1, c2, c3 } => {
-                let inside = self.blocker.forbidden_states(&self.traj) as f64;
+                let inside = self.blocker.forbidden_states(traj) as f64;
                 -c1 * similarity - c2 * inside - c3 * dist
             }
         }
@@ -650,6 +657,20 @@ impl<'a> Learner<'a> {
         self.rollout(mode, false, true);
         let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.d;
         close && (!self.task.reward.uses_forbidden() || self.blocker.forbidden_states(&self.test_traj) == 0)
+    }
+
+    /// The noise-free reward of the current means: the modulation-only
+    /// rollout of `m` scored by eq 16/33 (the paper's r_q(xi^s) of its
+    /// convergence criterion). Call right after [`Self::success_test`]: in
+    /// `rl` mode that test already rolled this trajectory out.
+    fn evaluate(&mut self) -> f64 {
+        match self.cfg.mode {
+            LearnMode::Rl => self.reward(false, true),
+            LearnMode::DsRl => {
+                self.rollout(Mode::Modulation, false, false);
+                self.reward(false, false)
+            }
+        }
     }
 
     /// Draws this trial's noise and builds the noisy command and score pieces.
@@ -789,7 +810,7 @@ impl<'a> Learner<'a> {
         let mut it = normals.iter();
         self.explore_with(|| *it.next().unwrap_or(&0.0));
         self.rollout(Mode::Modulation, true, false);
-        let r = self.reward(true);
+        let r = self.reward(true, false);
         self.basis_vectors();
         Ok((self.r_cmd.clone(), r, self.critics.iter().map(|c| c.phi.clone()).collect()))
     }
@@ -800,10 +821,10 @@ impl<'a> Learner<'a> {
         let cfg = self.cfg;
         let mut rewards = Vec::with_capacity(cfg.max_trials.min(100_000));
         // Trial 1: the demonstrated means, no noise.
-        self.rollout(Mode::Modulation, false, false);
-        rewards.push(self.reward(false));
-        progress.fetch_add(1, Ordering::Relaxed);
         let mut success = self.success_test();
+        rewards.push(self.evaluate());
+        let mut evaluations = vec![(1, rewards[0])];
+        progress.fetch_add(1, Ordering::Relaxed);
         let mut updates = 0;
         let mut cancelled = false;
         let mut trials = 1;
@@ -818,33 +839,43 @@ impl<'a> Learner<'a> {
                 let mut rng = ChaCha8Rng::seed_from_u64(trial_seed(seed, learner, trial as u64));
                 self.explore(&mut rng);
                 self.rollout(Mode::Modulation, true, false);
-                let r = self.reward(true);
+                let r = self.reward(true, false);
                 rewards.push(r);
                 self.basis_vectors();
                 let moved = self.learn_from(r);
                 progress.fetch_add(1, Ordering::Relaxed);
-                if moved {
-                    updates += 1;
-                    self.task.basis.modulation_into(&self.theta, &mut self.m);
-                    success = self.success_test();
-                    if success && stop_on_success {
-                        break;
-                    }
+                if !moved {
+                    continue;
                 }
-                if cfg.stop == Stop::Convergence && rewards.len() > cfg.conv_window {
-                    let last = rewards.len() - 1;
-                    let mean_change: f64 = (1..=cfg.conv_window).map(|tau| (rewards[last] - rewards[last - tau]).abs()).sum::<f64>()
-                        / cfg.conv_window as f64;
-                    if mean_change < cfg.conv_epsilon {
+                updates += 1;
+                self.task.basis.modulation_into(&self.theta, &mut self.m);
+                success = self.success_test();
+                if success && stop_on_success {
+                    evaluations.push((trial, self.evaluate()));
+                    break;
+                }
+                if cfg.stop == Stop::Convergence {
+                    evaluations.push((trial, self.evaluate()));
+                    if converged(&evaluations, cfg.conv_window, cfg.conv_epsilon) {
                         break;
                     }
                 }
             }
         }
-        self.finish(success, trials, updates, rewards, clock, cancelled)
+        self.finish(success, trials, updates, rewards, evaluations, clock, cancelled)
     }
 
-    fn finish(mut self, success: bool, trials: usize, updates: usize, rewards: Vec<f64>, clock: Instant, cancelled: bool) -> LearnerResult {
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        mut self,
+        success: bool,
+        trials: usize,
+        updates: usize,
+        rewards: Vec<f64>,
+        evaluations: Vec<(usize, f64)>,
+        clock: Instant,
+        cancelled: bool,
+    ) -> LearnerResult {
         self.task.basis.modulation_into(&self.theta, &mut self.m);
         self.rollout(Mode::Ds, false, true);
         let ds_trajectory = self.test_traj.clone();
@@ -864,6 +895,7 @@ impl<'a> Learner<'a> {
             trials,
             updates,
             rewards,
+            evaluations,
             means: self.theta.clone(),
             ds_distance: ds_trajectory.final_distance(goal),
             modulation_distance: modulation_trajectory.final_distance(goal),
@@ -875,6 +907,18 @@ impl<'a> Learner<'a> {
             cancelled,
         }
     }
+}
+
+/// The reward-convergence criterion: the mean `|R_u - R_{u-tau}|` over
+/// `tau = 1..window` of the latest evaluations is below `epsilon`.
+fn converged(evaluations: &[(usize, f64)], window: usize, epsilon: f64) -> bool {
+    let n = evaluations.len();
+    if n <= window {
+        return false;
+    }
+    let last = evaluations[n - 1].1;
+    let mean: f64 = evaluations[n - 1 - window..n - 1].iter().map(|(_, r)| (last - r).abs()).sum::<f64>() / window as f64;
+    mean < epsilon
 }
 
 /// Runs one learner (index `learner` of its batch) to the end.

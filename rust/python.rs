@@ -568,6 +568,9 @@ fn result_dict<'py>(py: Python<'py>, r: LearnerResult, basis: &ModulationBasis) 
     d.set_item("trials", r.trials)?;
     d.set_item("updates", r.updates)?;
     d.set_item("rewards", PyArray1::from_vec(py, r.rewards))?;
+    let (eval_trials, eval_rewards): (Vec<usize>, Vec<f64>) = r.evaluations.into_iter().unzip();
+    d.set_item("evaluation_trials", PyArray1::from_vec(py, eval_trials))?;
+    d.set_item("evaluation_rewards", PyArray1::from_vec(py, eval_rewards))?;
     d.set_item("means", matrix(py, r.means, basis.k, basis.s)?)?;
     d.set_item("ds_positions", matrix(py, r.ds_trajectory.positions, n, s)?)?;
     d.set_item("ds_blocked", PyArray1::from_vec(py, r.ds_trajectory.blocked))?;

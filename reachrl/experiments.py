@@ -1,0 +1,404 @@
+"""The paper's experiments (section 3; SPEC 7), each a function that runs
+its learners, writes its results and draws its figures.
+
+Every learner's result is written to its own file under ``OUT/runs/`` as it
+finishes (atomically), so an interrupted experiment resumes where it stopped:
+run it again with the same arguments and only the missing learners run. Each
+learner's random streams come from ``(seed, learner index)`` with a fixed
+index per (point, run), so results do not depend on threads or resumption.
+An experiment ends by writing ``summary.json`` (the figures of merit),
+``data.npz`` (per-learner arrays) and its figures (PNG and PDF).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import plots, tasks
+from .config import Config, ExperimentConfig, default_config
+from .nac import LearningResult, NACConfig, Task, learn_many
+from .results import read_json, write_json, write_npz
+from .scene import Box
+
+#: The six starts shown in the trajectory panels and histograms (1-based, as in the paper).
+SELECTED_STARTS = (1, 5, 9, 13, 17, 21)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One learner of an experiment: ``key`` names its result file."""
+
+    key: str
+    task: Task
+    config: NACConfig
+    learner: int
+
+
+class RunStore:
+    """One learner result per ``.npz`` file under ``directory``."""
+
+    def __init__(self, directory: str | os.PathLike[str]) -> None:
+        self.directory = Path(directory)
+
+    def path(self, key: str) -> Path:
+        return self.directory / f"{key}.npz"
+
+    def has(self, key: str) -> bool:
+        return self.path(key).is_file()
+
+    def save(self, key: str, result: LearningResult) -> None:
+        write_npz(
+            self.path(key),
+            success=np.array(result.success),
+            trials=np.array(result.trials),
+            updates=np.array(result.updates),
+            wall_time=np.array(result.wall_time),
+            rewards=result.rewards,
+            evaluation_trials=result.evaluation_trials,
+            evaluation_rewards=result.evaluation_rewards,
+            means=result.means,
+            ds_hand=result.ds_hand,
+            modulation_hand=result.modulation_hand,
+            ds_distance=np.array(result.ds_trajectory.final_distance),
+            modulation_distance=np.array(result.modulation_trajectory.final_distance),
+        )
+
+    def load(self, key: str) -> dict[str, np.ndarray]:
+        with np.load(self.path(key)) as z:
+            return {k: z[k] for k in z.files}
+
+
+def run_jobs(
+    store: RunStore,
+    jobs: Sequence[Job],
+    seed: int,
+    threads: int | None,
+    progress: bool,
+    description: str,
+) -> list[dict[str, np.ndarray]]:
+    """Run the jobs whose results are not stored yet, saving each as it
+    finishes; return every job's stored result in order."""
+    pending = [j for j in jobs if not store.has(j.key)]
+    if pending:
+        learn_many(
+            [j.task for j in pending],
+            [j.config for j in pending],
+            seeds=[seed] * len(pending),
+            learners=[j.learner for j in pending],
+            threads=threads,
+            progress=progress,
+            description=description,
+            on_result=lambda i, r: store.save(pending[i].key, r),
+        )
+    return [store.load(j.key) for j in jobs]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What every experiment takes from the command line."""
+
+    config: Config
+    out: Path
+    seed: int = 0
+    threads: int | None = None
+    runs: int | None = None
+    quick: bool = False
+    progress: bool = True
+
+    @property
+    def experiment(self) -> ExperimentConfig:
+        e = self.config.experiment
+        if self.quick:
+            e = replace(e, runs=min(e.runs, 3), grid=min(e.grid, 3), grid_runs=min(e.grid_runs, 2), starts=min(e.starts, 5),
+                        sweep_runs=min(e.sweep_runs, 3), chess_runs=min(e.chess_runs, 3))
+        if self.runs is not None:
+            e = replace(e, runs=self.runs, grid_runs=self.runs, sweep_runs=self.runs, chess_runs=self.runs)
+        return e
+
+    @property
+    def nac(self) -> NACConfig:
+        return self.config.nac.replace(max_trials=min(self.config.nac.max_trials, 3000)) if self.quick else self.config.nac
+
+
+def _stats(records: Sequence[dict], max_trials: int) -> dict:
+    trials = np.array([int(r["trials"]) for r in records])
+    ok = np.array([bool(r["success"]) for r in records])
+    return {
+        "runs": len(records),
+        "solved": int(ok.sum()),
+        "median_trials": float(np.median(trials)),
+        "mean_trials": float(trials.mean()),
+        "std_trials": float(trials.std()),
+        "mean_trials_solved": float(trials[ok].mean()) if ok.any() else None,
+        "solved_within_2000": int((ok & (trials <= 2000)).sum()),
+        "first_trial": int((ok & (trials == 1)).sum()),
+        "mean_wall_time_s": float(np.mean([float(r["wall_time"]) for r in records])),
+        "max_trials": max_trials,
+    }
+
+
+def _finish(out: Path, name: str, summary: dict, arrays: dict) -> dict:
+    summary = {"experiment": name, **summary}
+    write_npz(out / "data.npz", **arrays)
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def _settings_dict(s: Settings, **extra) -> dict:
+    return {"seed": s.seed, "quick": s.quick, "nac": s.nac.to_dict(), "experiment": vars(s.experiment), **extra}
+
+
+# -- Fig 6 / 7 -----------------------------------------------------------------
+def fig7(s: Settings) -> dict:
+    """Box task, one obstacle, ``runs`` learners stopped by distance and as
+    many by reward convergence: Fig 6 (paths in 3D) and Fig 7 (mean reward
+    curves with the mean trials of each stop)."""
+    out = s.out
+    task = tasks.box_task(config=s.config)
+    e = s.experiment
+    store = RunStore(out / "runs")
+    cfg_d = s.nac.replace(stop="distance")
+    cfg_c = s.nac.replace(stop="convergence")
+    jobs = [Job(f"distance_{r:03d}", task, cfg_d, r) for r in range(e.runs)]
+    jobs += [Job(f"convergence_{r:03d}", task, cfg_c, 1000 + r) for r in range(e.runs)]
+    t0 = time.perf_counter()
+    recs = run_jobs(store, jobs, s.seed, s.threads, s.progress, "fig7")
+    dist, conv = recs[: e.runs], recs[e.runs :]
+    unlearned = task.robot.hand_position(task.rollout().positions)
+    plots.fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
+    plots.fig7(dist, conv, path=out / "fig7")
+    summary = {
+        "distance_stop": _stats(dist, cfg_d.max_trials),
+        "convergence_stop": _stats(conv, cfg_c.max_trials),
+        "final_reward_convergence_mean": float(np.mean([r["rewards"][-1] for r in conv])),
+        "plate": {"center": list(map(float, task.scene.obstacles[-1].center)), "yaw_deg": float(np.degrees(task.scene.obstacles[-1].rpy[2]))},
+        "wall_time_s": time.perf_counter() - t0,
+        "settings": _settings_dict(s),
+    }
+    arrays = {
+        "distance_trials": np.array([r["trials"] for r in dist]),
+        "convergence_trials": np.array([r["trials"] for r in conv]),
+        "unlearned_hand": unlearned,
+    }
+    return _finish(out, "fig7", summary, arrays)
+
+
+# -- Fig 8 ---------------------------------------------------------------------
+def fig8_positions(plate: Box, grid: int, step: float) -> list[tuple[float, float, Box]]:
+    """Plate positions on a ``grid`` x ``grid`` lattice (``step`` metres) in the
+    vertical plane through the plate across the path: (across, up, plate)."""
+    yaw = plate.rpy[2]
+    across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    offsets = (np.arange(grid) - (grid - 1) / 2) * step
+    out = []
+    for up in offsets:
+        for side in offsets:
+            centre = np.asarray(plate.center) + side * across + np.array([0.0, 0.0, up])
+            out.append((float(side), float(up), replace(plate, center=tuple(map(float, centre)))))
+    return out
+
+
+def fig8(s: Settings) -> dict:
+    """The plate moved over a grid in the vertical plane across the path,
+    ``grid_runs`` learners per position (ds+rl): a heat map of mean trials."""
+    out = s.out
+    e = s.experiment
+    cfg = s.config
+    positions = fig8_positions(tasks.default_plate(cfg), e.grid, e.grid_step)
+    jobs, valid = [], []
+    for p, (side, up, plate) in enumerate(positions):
+        try:
+            task = tasks.box_task(obstacle=plate, config=cfg)
+        except ValueError:  # the start is inside the moved plate
+            valid.append(False)
+            continue
+        if task.robot.in_collision(task.goal, task.scene):
+            valid.append(False)
+            continue
+        valid.append(True)
+        jobs += [Job(f"pos{p:03d}_{r:03d}", task, s.nac, p * 1000 + r) for r in range(e.grid_runs)]
+    t0 = time.perf_counter()
+    recs = run_jobs(RunStore(out / "runs"), jobs, s.seed, s.threads, s.progress, "fig8")
+    mean = np.full(len(positions), np.nan)
+    solved = np.full(len(positions), np.nan)
+    it = iter(recs)
+    for p, ok in enumerate(valid):
+        if ok:
+            chunk = [next(it) for _ in range(e.grid_runs)]
+            mean[p] = np.mean([r["trials"] for r in chunk])
+            solved[p] = np.mean([bool(r["success"]) for r in chunk])
+    side = np.array([p[0] for p in positions]).reshape(e.grid, e.grid)
+    up = np.array([p[1] for p in positions]).reshape(e.grid, e.grid)
+    plots.fig8(side, up, mean.reshape(e.grid, e.grid), solved.reshape(e.grid, e.grid), path=out / "fig8")
+    summary = {
+        "positions": len(positions),
+        "valid_positions": int(sum(valid)),
+        "mean_trials": [None if np.isnan(m) else float(m) for m in mean],
+        "solved_fraction": [None if np.isnan(x) else float(x) for x in solved],
+        "positions_mostly_solved": int(np.nansum(solved >= 0.5)),
+        "wall_time_s": time.perf_counter() - t0,
+        "settings": _settings_dict(s),
+    }
+    return _finish(out, "fig8", summary, {"side": side, "up": up, "mean_trials": mean, "solved": solved})
+
+
+# -- start sweeps: Figs 9-11, 15 (box) and 12-14 (chess) ------------------------
+def _sweep(s: Settings, name: str, make_task: Callable[[np.ndarray], Task], starts: np.ndarray, runs: int, cfg: NACConfig) -> tuple[list[list[dict]], list[Task]]:
+    task_list = [make_task(st) for st in starts]
+    jobs = [Job(f"start{i + 1:02d}_{r:03d}", t, cfg, i * 1000 + r) for i, t in enumerate(task_list) for r in range(runs)]
+    recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, name)
+    return [recs[i * runs : (i + 1) * runs] for i in range(len(starts))], task_list
+
+
+def _selected(n: int) -> list[int]:
+    return [i for i in SELECTED_STARTS if i <= n] if n >= 21 else sorted({1, (n + 1) // 2, n})
+
+
+def box_sweep(s: Settings, mode: str) -> dict:
+    """Box task from the starts of a vertical line, ``sweep_runs`` learners
+    each, in ``mode`` ("rl": Figs 9-11; "ds+rl": Fig 15)."""
+    e = s.experiment
+    cfg = s.nac.replace(mode=mode)
+    name = "fig9" if mode == "rl" else "fig15"
+    starts = tasks.box_starts(e.starts)
+    t0 = time.perf_counter()
+    groups, task_list = _sweep(s, name, lambda st: tasks.box_task(start=st, config=s.config), starts, e.sweep_runs, cfg)
+    per_start = [_stats(g, cfg.max_trials) for g in groups]
+    sel = _selected(len(starts))
+    key = "modulation_hand" if mode == "rl" else "ds_hand"
+    plots.sweep_statistics(groups, title=f"box task, {mode}: trials to a solution", path=s.out / name)
+    plots.trajectory_panels(task_list, groups, sel, key, title=f"box task, {mode}", path=s.out / ("fig10" if mode == "rl" else "fig15_paths"))
+    plots.histograms(groups, sel, cfg.max_trials, path=s.out / ("fig11" if mode == "rl" else "fig15_hist"))
+    clears = [bool(not t.rollout().blocked.any()) for t in task_list]
+    all_recs = [r for g in groups for r in g]
+    summary = {
+        "mode": mode,
+        "starts": starts.tolist(),
+        "per_start": per_start,
+        "unlearned_path_clears_plate": clears,
+        "overall": _stats(all_recs, cfg.max_trials),
+        "wall_time_s": time.perf_counter() - t0,
+        "settings": _settings_dict(s),
+    }
+    arrays = {"trials": np.array([[r["trials"] for r in g] for g in groups]), "success": np.array([[bool(r["success"]) for r in g] for g in groups])}
+    return _finish(s.out, name, summary, arrays)
+
+
+def chess_sweep(s: Settings) -> dict:
+    """Chess task from the starts of a horizontal line, ``chess_runs``
+    learners each (ds+rl): Figs 12-14."""
+    e = s.experiment
+    cfg = s.nac
+    starts = tasks.chess_starts(e.starts)
+    t0 = time.perf_counter()
+    groups, task_list = _sweep(s, "fig13", lambda st: tasks.chess_task(start=st, config=s.config), starts, e.chess_runs, cfg)
+    sel = _selected(len(starts))
+    plots.sweep_statistics(groups, title="chess task, ds+rl: trials to a solution", path=s.out / "fig13")
+    plots.trajectory_panels(task_list, groups, sel, "ds_hand", title="chess task", path=s.out / "fig12")
+    plots.histograms(groups, sel, cfg.max_trials, path=s.out / "fig14")
+    above = [[bool(r["success"]) and float(np.max(r["ds_hand"][:, 2])) > tasks.WALL_TOP for r in g] for g in groups]
+    all_recs = [r for g in groups for r in g]
+    summary = {
+        "starts": starts.tolist(),
+        "per_start": [{**_stats(g, cfg.max_trials), "from_above": int(sum(a))} for g, a in zip(groups, above)],
+        "overall": _stats(all_recs, cfg.max_trials),
+        "success_rate": float(np.mean([bool(r["success"]) for r in all_recs])),
+        "wall_time_s": time.perf_counter() - t0,
+        "settings": _settings_dict(s),
+    }
+    arrays = {"trials": np.array([[r["trials"] for r in g] for g in groups]), "success": np.array([[bool(r["success"]) for r in g] for g in groups])}
+    return _finish(s.out, "fig13", summary, arrays)
+
+
+# -- the paper's literal rules beside the defaults -------------------------------
+VARIANTS: dict[str, tuple[dict, dict]] = {
+    # name: (NACConfig changes, DS changes)
+    "default": ({}, {}),
+    "per-step noise (eq 15)": ({"exploration": "step"}, {}),
+    "plain step (eq 30)": ({"step": "plain", "alpha_learn": 0.1}, {}),
+    "freezing contact": ({}, {"contact": "freeze"}),
+}
+
+
+def variants(s: Settings) -> dict:
+    """Each literal paper rule alone on the box task (ds+rl, ``runs``
+    learners), beside the defaults, so a reader sees what each choice does."""
+    e = s.experiment
+    t0 = time.perf_counter()
+    jobs, names = [], []
+    for v, (name, (nac_changes, ds_changes)) in enumerate(VARIANTS.items()):
+        cfg = s.config if not ds_changes else s.config.replace(ds=replace(s.config.ds, **ds_changes))
+        task = tasks.box_task(config=cfg)
+        nac = s.nac.replace(**nac_changes)
+        names.append(name)
+        jobs += [Job(f"variant{v}_{r:03d}", task, nac, v * 1000 + r) for r in range(e.runs)]
+    recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, "variants")
+    rows = {name: _stats(recs[i * e.runs : (i + 1) * e.runs], s.nac.max_trials) for i, name in enumerate(names)}
+    plots.variant_bars(rows, path=s.out / "variants")
+    summary = {"variants": rows, "changes": {k: {"nac": a, "ds": b} for k, (a, b) in VARIANTS.items()}, "wall_time_s": time.perf_counter() - t0, "settings": _settings_dict(s)}
+    return _finish(s.out, "variants", summary, {"trials": np.array([[r["trials"] for r in recs[i * e.runs : (i + 1) * e.runs]] for i in range(len(names))])})
+
+
+EXPERIMENTS: dict[str, tuple[str, Callable[[Settings], dict]]] = {
+    "fig7": ("box", fig7),
+    "fig8": ("box", fig8),
+    "fig9": ("box", lambda s: box_sweep(s, "rl")),
+    "fig15": ("box", lambda s: box_sweep(s, "ds+rl")),
+    "fig13": ("chess", chess_sweep),
+    "variants": ("box", variants),
+}
+
+
+def run(name: str, out: str | os.PathLike[str], config: Config | None = None, **kw) -> dict:
+    """Run experiment ``name`` (a key of :data:`EXPERIMENTS`, or "all")
+    writing under ``out``; ``config`` defaults to the task's shipped one.
+    Keyword arguments go to :class:`Settings` (seed, threads, runs, quick,
+    progress)."""
+    if name == "all":
+        t0 = time.perf_counter()
+        parts = {n: run(n, Path(out) / n, config if config is None or config.task == EXPERIMENTS[n][0] else None, **kw) for n in EXPERIMENTS}
+        summary = {"experiment": "all", "wall_time_s": time.perf_counter() - t0, "parts": {n: p["wall_time_s"] for n, p in parts.items()}}
+        write_json(Path(out) / "summary.json", summary)
+        return summary
+    if name not in EXPERIMENTS:
+        raise ValueError(f"unknown experiment {name!r}; choose from {sorted([*EXPERIMENTS, 'all'])}")
+    task_name, fn = EXPERIMENTS[name]
+    cfg = default_config(task_name) if config is None else config
+    if cfg.task != task_name:
+        raise ValueError(f"experiment {name} runs the {task_name} task but the config is for {cfg.task!r}")
+    settings = Settings(config=cfg, out=Path(out), **kw)
+    _claim(settings, name)
+    return fn(settings)
+
+
+def _claim(s: Settings, name: str) -> None:
+    """Record what produced the results in ``s.out``; refuse to mix in
+    results of other settings (resuming needs the same ones)."""
+    marker = s.out / "settings.json"
+    mine = {"experiment": name, "seed": s.seed, "quick": s.quick, "runs": s.runs, "config": _jsonable_config(s.config)}
+    if marker.exists():
+        theirs = read_json(marker)
+        if theirs != mine:
+            raise ValueError(
+                f"{s.out} holds results of other settings ({marker}); resume with the same ones or choose another --out"
+            )
+    else:
+        write_json(marker, mine)
+
+
+def _jsonable_config(c: Config) -> dict:
+    import json
+    from dataclasses import asdict
+
+    return json.loads(json.dumps(asdict(c), default=str))
+
+
+def load_summary(out: str | os.PathLike[str]) -> dict:
+    """Read an experiment's ``summary.json``."""
+    return read_json(Path(out) / "summary.json")

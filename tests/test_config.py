@@ -1,0 +1,58 @@
+"""TOML configuration: shipped defaults and validation of every field."""
+
+import math
+
+import pytest
+
+from reachrl.config import ConfigError, default_config, load_config
+
+
+def test_shipped_defaults_match_the_spec():
+    box = default_config("box")
+    assert box.task == "box" and box.demonstrations.n_components == 6
+    assert (box.ds.alpha, box.ds.beta, box.ds.contact) == (16.0, 4.0, "slide")
+    n = box.nac
+    assert (n.exploration, n.step, n.sigma_scale, n.alpha_learn, n.step_decay, n.beta_f, n.h, n.epsilon, n.d) == (
+        "episode", "fisher", 1.0, 8.0, 100.0, 0.01, 5, 0.1, 0.05)
+    assert (n.c1, n.c2, n.max_trials) == (1.0, 100.0, 10_000)
+    chess = default_config("chess")
+    assert (chess.nac.c1, chess.nac.c2, chess.nac.c3) == (1.0, 1000.0, 1000.0)
+    assert math.isinf(chess.nac.step_decay)
+
+
+def write(tmp_path, text):
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    return p
+
+
+def test_a_file_overrides_defaults(tmp_path):
+    cfg = load_config(write(tmp_path, 'task = "box"\n[nac]\nmode = "rl"\n[experiment]\nruns = 3\n'))
+    assert cfg.nac.mode == "rl" and cfg.experiment.runs == 3 and cfg.nac.alpha_learn == 8.0
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[nac]\nalpha = 1.0\n", "unknown key"),
+        ("[wat]\nx = 1\n", "unknown table"),
+        ("[nac]\nh = 2.5\n", "positive integer"),
+        ("[nac]\nbeta_f = 0.0\n", "beta_f"),
+        ("[nac]\nexploration = 'white'\n", "exploration"),
+        ("[ds]\nalpha = 'fast'\n", "must be float"),
+        ("[ds]\ncontact = 'bounce'\n", "contact"),
+        ("[demonstrations]\ncount = 1\n", "count"),
+        ("[demonstrations]\ndt = -0.1\n", "dt"),
+        ("[experiment]\nruns = 0\n", "runs"),
+        ("task = 'golf'\n", "task"),
+        ("[nac\n", "not valid TOML"),
+    ],
+)
+def test_bad_configs_name_the_problem(tmp_path, text, message):
+    with pytest.raises(ConfigError, match=message):
+        load_config(write(tmp_path, text))
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load_config(tmp_path / "none.toml")
