@@ -84,7 +84,15 @@ impl ParryShape {
     }
 
     fn aabb(&self, pose: &Isometry3<f64>) -> Aabb {
-        self.core().compute_aabb(pose).loosened(self.margin())
+        match self {
+            // A segment's box is its two end points' (parry's generic path
+            // queries six support points).
+            ParryShape::Capsule(seg, r) => {
+                let (a, b) = (pose * seg.a, pose * seg.b);
+                Aabb::new(a.inf(&b), a.sup(&b)).loosened(*r)
+            }
+            _ => self.core().compute_aabb(pose),
+        }
     }
 
     fn contains_point(&self, pose: &Isometry3<f64>, point: &Point3<f64>) -> bool {

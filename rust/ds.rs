@@ -36,7 +36,12 @@ pub fn joint_limit_factor(q: f64, qmin: f64, qmax: f64) -> f64 {
         return 0.0;
     }
     let x = 1.52 * (q - 0.5 * (qmin + qmax)) / (qmax - qmin);
-    1.0 - x.atanh().abs().powi(10)
+    // artanh(x) = ln((1 + x) / (1 - x)) / 2: one ln, cheaper than libm's atanh;
+    // its rounding near x = 0 vanishes in the tenth power.
+    let a = 0.5 * ((1.0 + x) / (1.0 - x)).ln();
+    let a2 = a * a;
+    let a4 = a2 * a2;
+    1.0 - a4 * a4 * a2
 }
 
 /// How the arm responds when a step would put it into an obstacle (SPEC 3).

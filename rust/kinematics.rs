@@ -30,6 +30,21 @@ pub struct ChainJoint {
     pub axis: Vector3<f64>,
     /// Index in `q` of a movable joint, None for a fixed one.
     pub dof: Option<usize>,
+    /// Whether `origin` is exactly the identity (then FK skips the product).
+    pub origin_is_identity: bool,
+}
+
+impl ChainJoint {
+    /// The joint's motion at value `q`: a rotation about (revolute,
+    /// continuous) or a translation along (prismatic) its unit axis.
+    #[inline]
+    fn motion(&self, q: f64) -> Isometry3<f64> {
+        match self.kind {
+            JointKind::Prismatic => Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q),
+            // `axis` is a unit vector (normalised at load), so one sin_cos of q/2 suffices.
+            _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.axis), q)),
+        }
+    }
 }
 
 /// A collision primitive of a link, in the link's frame. Cylinders and
@@ -236,10 +251,12 @@ impl Chain {
                 last_dof = Some(lower.len() - 1);
                 last_dof
             };
+            let origin = pose(&j.origin.xyz.0, &j.origin.rpy.0);
             joints.push(ChainJoint {
                 name: j.name.clone(),
                 kind,
-                origin: pose(&j.origin.xyz.0, &j.origin.rpy.0),
+                origin_is_identity: origin == Isometry3::identity(),
+                origin,
                 axis: if axis.norm() > 0.0 { axis.normalize() } else { axis },
                 dof,
             });
@@ -320,13 +337,11 @@ impl Chain {
         let mut current = Isometry3::identity();
         poses[0] = current;
         for (j, joint) in self.joints.iter().enumerate() {
-            current *= joint.origin;
+            if !joint.origin_is_identity {
+                current *= joint.origin;
+            }
             if let Some(d) = joint.dof {
-                current *= match joint.kind {
-                    JointKind::Prismatic => Isometry3::translation(joint.axis.x * q[d], joint.axis.y * q[d], joint.axis.z * q[d]),
-                    // `axis` is a unit vector (normalised at load), so one sin_cos of q/2 suffices.
-                    _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_unchecked(joint.axis), q[d])),
-                };
+                current *= joint.motion(q[d]);
             }
             poses[j + 1] = current;
         }
