@@ -286,16 +286,19 @@ impl Arm {
     /// Whether any link shape moved by a joint `>= first_moved` touches an
     /// obstacle, given the link poses.
     fn collides(&self, poses: &[Isometry3<f64>], scene: &Scene, first_moved: usize) -> bool {
-        for ls in self.shapes.iter().filter(|s| s.last_dof >= first_moved) {
-            let pose = poses[ls.link] * ls.local;
-            let aabb = ls.shape.aabb(&pose);
-            for ob in &scene.obstacles {
-                if aabb.intersects(&ob.aabb) && touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
-                    return true;
-                }
-            }
-        }
-        false
+        self.shapes
+            .iter()
+            .filter(|s| s.last_dof >= first_moved)
+            .any(|ls| self.shape_collides(ls, &(poses[ls.link] * ls.local), scene))
+    }
+
+    /// Whether one link shape at world pose `pose` touches an obstacle.
+    fn shape_collides(&self, ls: &LinkShape, pose: &Isometry3<f64>, scene: &Scene) -> bool {
+        let aabb = ls.shape.aabb(pose);
+        scene
+            .obstacles
+            .iter()
+            .any(|ob| aabb.intersects(&ob.aabb) && touching(pose, &ls.shape, &ob.pose, &ob.shape))
     }
 
     /// A reusable collision checker of this arm in `scene`, with its own pose buffer.
@@ -304,6 +307,7 @@ impl Arm {
             arm: self,
             scene,
             poses: vec![Isometry3::identity(); self.chain.links.len()],
+            memo: SubsetMemo::new(self),
         }
     }
 
@@ -362,6 +366,56 @@ pub struct ArmInScene<'a> {
     arm: &'a Arm,
     scene: &'a Scene,
     poses: Vec<Isometry3<f64>>,
+    memo: SubsetMemo,
+}
+
+/// What the subsets of one blocked step share. Each joint takes one of two
+/// values (current or candidate), so a link's pose depends only on the
+/// choices of the joints up to its own, and so does each of its shapes'
+/// verdicts: both are computed once per choice pattern instead of once per
+/// subset. The poses are the same products as [`Chain::link_poses_into`]'s,
+/// so verdicts are bit-identical to the direct test.
+struct SubsetMemo {
+    xs: Vec<f64>,
+    cand: Vec<f64>,
+    /// Per link: its pose for each pattern of the joints up to its last one.
+    poses: Vec<Vec<Option<Isometry3<f64>>>>,
+    /// Per link shape: 0 unknown, 1 free, 2 blocked, for each pattern.
+    verdicts: Vec<Vec<u8>>,
+}
+
+impl SubsetMemo {
+    fn new(arm: &Arm) -> Self {
+        let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
+        Self {
+            xs: vec![0.0; arm.dof()],
+            cand: vec![0.0; arm.dof()],
+            poses: arm.chain.links.iter().map(|l| vec![None; patterns(l.last_dof)]).collect(),
+            verdicts: arm.shapes.iter().map(|s| vec![0; patterns(Some(s.last_dof))]).collect(),
+        }
+    }
+
+    fn pattern(mask: u32, last: Option<usize>) -> usize {
+        last.map_or(0, |d| (mask as usize) & ((1usize << (d + 1)) - 1))
+    }
+
+    /// The pose of link `k` for the joint choices `mask`.
+    fn pose(&mut self, chain: &Chain, k: usize, mask: u32) -> Isometry3<f64> {
+        let key = Self::pattern(mask, chain.links[k].last_dof);
+        if let Some(p) = self.poses[k][key] {
+            return p;
+        }
+        let p = if k == 0 {
+            Isometry3::identity()
+        } else {
+            let parent = self.pose(chain, k - 1, mask);
+            let joint = &chain.joints[k - 1];
+            let value = joint.dof.map(|d| if mask & (1 << d) != 0 { self.cand[d] } else { self.xs[d] });
+            chain.place(&parent, joint, value)
+        };
+        self.poses[k][key] = Some(p);
+        p
+    }
 }
 
 impl ArmInScene<'_> {
@@ -383,6 +437,36 @@ impl Obstruction for ArmInScene<'_> {
         }
         self.arm.chain.link_poses_into(q, &mut self.poses);
         self.arm.collides(&self.poses, self.scene, first_moved)
+    }
+
+    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
+        let m = &mut self.memo;
+        m.xs.copy_from_slice(xs);
+        m.cand.copy_from_slice(cand);
+        m.poses.iter_mut().for_each(|v| v.iter_mut().for_each(|p| *p = None));
+        m.verdicts.iter_mut().for_each(|v| v.iter_mut().for_each(|x| *x = 0));
+    }
+
+    fn blocks_subset(&mut self, _trial: &[f64], mask: u32, first_moved: usize) -> bool {
+        if self.scene.obstacles.is_empty() {
+            return false;
+        }
+        let chain = &self.arm.chain;
+        for (i, ls) in self.arm.shapes.iter().enumerate() {
+            if ls.last_dof < first_moved {
+                continue;
+            }
+            let key = SubsetMemo::pattern(mask, Some(ls.last_dof));
+            if self.memo.verdicts[i][key] == 0 {
+                let pose = self.memo.pose(chain, ls.link, mask) * ls.local;
+                let blocked = self.arm.shape_collides(ls, &pose, self.scene);
+                self.memo.verdicts[i][key] = if blocked { 2 } else { 1 };
+            }
+            if self.memo.verdicts[i][key] == 2 {
+                return true;
+            }
+        }
+        false
     }
 }
 

@@ -72,6 +72,17 @@ pub trait Obstruction {
     /// lowest index of a joint that differs from the last free configuration:
     /// links before it have not moved and need not be tested again.
     fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool;
+
+    /// Called when a blocked step starts trying subsets of its joints: every
+    /// configuration [`Self::blocks_subset`] then sees takes each joint from
+    /// either `xs` or `cand`, so an implementation may share work between them.
+    fn begin_subsets(&mut self, _xs: &[f64], _cand: &[f64]) {}
+
+    /// Whether the arm is blocked at `trial`: joint i at `cand[i]` if bit i of
+    /// `mask` is set, else at `xs[i]` (the pair given to `begin_subsets`).
+    fn blocks_subset(&mut self, trial: &[f64], _mask: u32, first_moved: usize) -> bool {
+        self.blocks(trial, first_moved)
+    }
 }
 
 /// Free space: nothing ever blocks the arm.
@@ -433,6 +444,7 @@ impl DynamicalSystem {
     /// first, find a collision-free partial step; of equal-size free subsets the
     /// one that moves farthest wins. Leaves it in `ws.trial`; false if none.
     fn slide<O: Obstruction>(&self, ws: &mut Workspace, obstruction: &mut O) -> bool {
+        obstruction.begin_subsets(&ws.xs, &ws.cand);
         for &(begin, end) in &self.subset_groups {
             ws.ranked.clear();
             for &mask in &self.subsets[begin..end] {
@@ -456,7 +468,7 @@ impl DynamicalSystem {
                         first_moved = i;
                     }
                 }
-                if !obstruction.blocks(&ws.trial, first_moved) {
+                if !obstruction.blocks_subset(&ws.trial, mask, first_moved) {
                     return true;
                 }
             }

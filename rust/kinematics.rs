@@ -337,6 +337,7 @@ impl Chain {
         let mut current = Isometry3::identity();
         poses[0] = current;
         for (j, joint) in self.joints.iter().enumerate() {
+            // The same products, in the same order, as `place`.
             if !joint.origin_is_identity {
                 current *= joint.origin;
             }
@@ -345,6 +346,17 @@ impl Chain {
             }
             poses[j + 1] = current;
         }
+    }
+
+    /// The pose of `joint`'s child link from its parent's pose and the joint
+    /// value (None for a fixed joint): `parent * origin * motion(value)`.
+    #[inline]
+    pub fn place(&self, parent: &Isometry3<f64>, joint: &ChainJoint, value: Option<f64>) -> Isometry3<f64> {
+        let mut pose = if joint.origin_is_identity { *parent } else { parent * joint.origin };
+        if let Some(v) = value {
+            pose *= joint.motion(v);
+        }
+        pose
     }
 
     /// World poses of every link.
