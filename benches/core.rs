@@ -8,7 +8,9 @@ use std::sync::Arc;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{Isometry3, Vector3};
 use reachrl::collision::{Arm, Body, Scene};
-use reachrl::ds::{Contact, DsParams, DynamicalSystem, JointLimits, Mode, Trajectory, Unobstructed, Workspace};
+use reachrl::ds::{
+    Contact, DsParams, DynamicalSystem, JointLimits, Mode, Trajectory, Unobstructed, Workspace,
+};
 use reachrl::kinematics::{Chain, ChainSpec, Primitive, HOAP3_URDF};
 use reachrl::nac::{learn, Learner, ModulationBasis, NacConfig, Reward, Task};
 
@@ -34,19 +36,39 @@ fn fixture() -> Fixture {
     for line in text.lines().filter(|l| !l.starts_with('#')) {
         let mut it = line.split_whitespace();
         let key = it.next().unwrap();
-        let name = if key == "box" { it.next().unwrap().to_string() } else { String::new() };
+        let name = if key == "box" {
+            it.next().unwrap().to_string()
+        } else {
+            String::new()
+        };
         let v: Vec<f64> = it.map(|x| x.parse().unwrap()).collect();
         match key {
-            "ds" => f.params = DsParams { alpha: v[0], beta: v[1], dt: v[2], duration: v[3] },
+            "ds" => {
+                f.params = DsParams {
+                    alpha: v[0],
+                    beta: v[1],
+                    dt: v[2],
+                    duration: v[3],
+                }
+            }
             "start" => f.start = v,
             "goal" => f.goal = v,
             "box" => f.boxes.push(
-                Body::new(name, Primitive::Box { half_extents: Vector3::new(v[3], v[4], v[5]) * 0.5 }, [v[0], v[1], v[2]], [v[6], v[7], v[8]]).unwrap(),
+                Body::new(
+                    name,
+                    Primitive::Box {
+                        half_extents: Vector3::new(v[3], v[4], v[5]) * 0.5,
+                    },
+                    [v[0], v[1], v[2]],
+                    [v[6], v[7], v[8]],
+                )
+                .unwrap(),
             ),
             "component" => {
                 let d = ((v.len() - 1) as f64).sqrt() as usize; // 1 + d + d*d values
                 let d = (1..=d).find(|d| 1 + d + d * d == v.len()).unwrap();
-                f.components.push((v[0], v[1..1 + d].to_vec(), v[1 + d..].to_vec()));
+                f.components
+                    .push((v[0], v[1..1 + d].to_vec(), v[1 + d..].to_vec()));
             }
             _ => panic!("unknown line {key}"),
         }
@@ -66,7 +88,8 @@ fn basis(f: &Fixture) -> ModulationBasis {
     for (j, (_, _, cov)) in f.components.iter().enumerate() {
         for a in 0..s {
             for b in 0..s {
-                cond[j * s * s + a * s + b] = cov[(1 + a) * d + 1 + b] - cov[(1 + a) * d] * cov[1 + b] / cov[0];
+                cond[j * s * s + a * s + b] =
+                    cov[(1 + a) * d + 1 + b] - cov[(1 + a) * d] * cov[1 + b] / cov[0];
             }
         }
     }
@@ -75,7 +98,12 @@ fn basis(f: &Fixture) -> ModulationBasis {
         let logs: Vec<f64> = f
             .components
             .iter()
-            .map(|(p, m, cov)| p.ln() - 0.5 * ((2.0 * std::f64::consts::PI * cov[0]).ln() + (time - m[0]).powi(2) / cov[0]))
+            .map(|(p, m, cov)| {
+                p.ln()
+                    - 0.5
+                        * ((2.0 * std::f64::consts::PI * cov[0]).ln()
+                            + (time - m[0]).powi(2) / cov[0])
+            })
             .collect();
         let max = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let total: f64 = logs.iter().map(|l| (l - max).exp()).sum();
@@ -90,8 +118,21 @@ fn basis(f: &Fixture) -> ModulationBasis {
             }
         }
     }
-    let mu = f.components.iter().flat_map(|(_, m, _)| m[1..].to_vec()).collect();
-    ModulationBasis { n, k, s, h, c, sigma, mu, component_cov: cond }
+    let mu = f
+        .components
+        .iter()
+        .flat_map(|(_, m, _)| m[1..].to_vec())
+        .collect();
+    ModulationBasis {
+        n,
+        k,
+        s,
+        h,
+        c,
+        sigma,
+        mu,
+        component_cov: cond,
+    }
 }
 
 fn arm() -> Arc<Arm> {
@@ -106,12 +147,25 @@ fn system(f: &Fixture, arm: &Arm, params: DsParams) -> DynamicalSystem {
 
 /// Spheres far from the arm (2 m away), to measure the bounding-box pruning.
 fn far_spheres(n: usize) -> Vec<Body> {
-    (0..n).map(|i| Body::new(format!("far{i}"), Primitive::Sphere { radius: 0.05 }, [2.0, i as f64 * 0.2, 0.0], [0.0; 3]).unwrap()).collect()
+    (0..n)
+        .map(|i| {
+            Body::new(
+                format!("far{i}"),
+                Primitive::Sphere { radius: 0.05 },
+                [2.0, i as f64 * 0.2, 0.0],
+                [0.0; 3],
+            )
+            .unwrap()
+        })
+        .collect()
 }
 
 /// The box task's movement sampled with `steps` steps (dt = T / steps).
 fn resampled(f: &Fixture, steps: usize) -> DsParams {
-    DsParams { dt: f.params.duration / steps as f64, ..f.params }
+    DsParams {
+        dt: f.params.duration / steps as f64,
+        ..f.params
+    }
 }
 
 /// One 200-step rollout of the 4-joint HOAP-3 arm along the demonstrated
@@ -123,30 +177,71 @@ fn rollout(c: &mut Criterion) {
     let params = resampled(&f, 200);
     let ds = system(&f, &arm, params);
     let n = ds.n_samples();
-    let b = basis(&Fixture { params, ..fixture() });
+    let b = basis(&Fixture {
+        params,
+        ..fixture()
+    });
     let mut u = vec![0.0; n * 4];
     b.modulation_into(&b.mu, &mut u);
     let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
     let mut group = c.benchmark_group("rollout_200_steps");
     group.bench_function("free", |bch| {
         bch.iter(|| {
-            ds.rollout_into(black_box(&f.start), &f.goal, black_box(&u), Mode::Ds, &mut Unobstructed, &mut ws, &mut traj);
+            ds.rollout_into(
+                black_box(&f.start),
+                &f.goal,
+                black_box(&u),
+                Mode::Ds,
+                &mut Unobstructed,
+                &mut ws,
+                &mut traj,
+            );
             black_box(traj.last()[0])
         })
     });
-    let without_plate: Vec<Body> = f.boxes.iter().filter(|b| b.name != "plate").cloned().collect();
+    let without_plate: Vec<Body> = f
+        .boxes
+        .iter()
+        .filter(|b| b.name != "plate")
+        .cloned()
+        .collect();
     for (name, bodies) in [
-        ("1_obstacle", vec![f.boxes.iter().find(|b| b.name == "box").unwrap().clone()]),
+        (
+            "1_obstacle",
+            vec![f.boxes.iter().find(|b| b.name == "box").unwrap().clone()],
+        ),
         ("scene_3_obstacles", without_plate.clone()),
-        ("scene_plus_10_far", [without_plate.clone(), far_spheres(10)].concat()),
+        (
+            "scene_plus_10_far",
+            [without_plate.clone(), far_spheres(10)].concat(),
+        ),
     ] {
         let scene = Scene::new(&bodies, &[]).unwrap();
         let mut check = arm.checker(&scene);
-        ds.rollout_into(&f.start, &f.goal, &u, Mode::Ds, &mut check, &mut ws, &mut traj);
-        assert!(!traj.blocked.iter().any(|&x| x), "{name}: the benchmark path must be free");
+        ds.rollout_into(
+            &f.start,
+            &f.goal,
+            &u,
+            Mode::Ds,
+            &mut check,
+            &mut ws,
+            &mut traj,
+        );
+        assert!(
+            !traj.blocked.iter().any(|&x| x),
+            "{name}: the benchmark path must be free"
+        );
         group.bench_function(name, |bch| {
             bch.iter(|| {
-                ds.rollout_into(black_box(&f.start), &f.goal, black_box(&u), Mode::Ds, &mut check, &mut ws, &mut traj);
+                ds.rollout_into(
+                    black_box(&f.start),
+                    &f.goal,
+                    black_box(&u),
+                    Mode::Ds,
+                    &mut check,
+                    &mut ws,
+                    &mut traj,
+                );
                 black_box(traj.last()[0])
             })
         });
@@ -158,12 +253,23 @@ fn rollout(c: &mut Criterion) {
 fn rollout_scaling(c: &mut Criterion) {
     let f = fixture();
     let arm = arm();
-    let scene = Scene::new(&f.boxes.iter().filter(|b| b.name != "plate").cloned().collect::<Vec<_>>(), &[]).unwrap();
+    let scene = Scene::new(
+        &f.boxes
+            .iter()
+            .filter(|b| b.name != "plate")
+            .cloned()
+            .collect::<Vec<_>>(),
+        &[],
+    )
+    .unwrap();
     let mut group = c.benchmark_group("rollout_steps");
     for steps in [100usize, 200, 400, 800] {
         let params = resampled(&f, steps);
         let ds = system(&f, &arm, params);
-        let b = basis(&Fixture { params, ..fixture() });
+        let b = basis(&Fixture {
+            params,
+            ..fixture()
+        });
         let n = ds.n_samples();
         let mut u = vec![0.0; n * 4];
         b.modulation_into(&b.mu, &mut u);
@@ -171,7 +277,15 @@ fn rollout_scaling(c: &mut Criterion) {
         let mut check = arm.checker(&scene);
         group.bench_with_input(BenchmarkId::from_parameter(steps), &steps, |bch, _| {
             bch.iter(|| {
-                ds.rollout_into(&f.start, &f.goal, black_box(&u), Mode::Ds, &mut check, &mut ws, &mut traj);
+                ds.rollout_into(
+                    &f.start,
+                    &f.goal,
+                    black_box(&u),
+                    Mode::Ds,
+                    &mut check,
+                    &mut ws,
+                    &mut traj,
+                );
                 black_box(traj.last()[0])
             })
         });
@@ -190,12 +304,21 @@ fn kinematics(c: &mut Criterion) {
         })
     });
     let f = fixture();
-    let box_only = Scene::new(&[f.boxes.iter().find(|b| b.name == "plate").unwrap().clone()], &[]).unwrap();
+    let box_only = Scene::new(
+        &[f.boxes.iter().find(|b| b.name == "plate").unwrap().clone()],
+        &[],
+    )
+    .unwrap();
     let ten = Scene::new(&[f.boxes.clone(), far_spheres(6)].concat(), &[]).unwrap();
     use reachrl::ds::Obstruction;
-    for (name, scene) in [("collision_query_1_obstacle", &box_only), ("collision_query_10_obstacles", &ten)] {
+    for (name, scene) in [
+        ("collision_query_1_obstacle", &box_only),
+        ("collision_query_10_obstacles", &ten),
+    ] {
         let mut check = arm.checker(scene);
-        c.bench_function(name, |b| b.iter(|| black_box(check.blocks(black_box(&f.start), 0))));
+        c.bench_function(name, |b| {
+            b.iter(|| black_box(check.blocks(black_box(&f.start), 0)))
+        });
     }
 }
 
@@ -217,7 +340,11 @@ fn box_task(f: &Fixture) -> Task {
 fn nac(c: &mut Criterion) {
     let f = fixture();
     let task = box_task(&f);
-    let cfg = NacConfig { d: 1e-9, max_trials: 1001, ..NacConfig::default() };
+    let cfg = NacConfig {
+        d: 1e-9,
+        max_trials: 1001,
+        ..NacConfig::default()
+    };
     let (p, stop) = (AtomicU64::new(0), AtomicBool::new(false));
     c.bench_function("nac_1000_trials_box", |b| {
         b.iter(|| {

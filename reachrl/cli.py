@@ -28,8 +28,8 @@ learner as it finishes: run the same command again to resume after Ctrl-C."""
 
 EXPERIMENT_HELP = """\
 experiments (the paper's section 3, synthetic demonstrations):
-  fig7      box task, 12 runs: Fig 6 (paths in 3D) and Fig 7 (reward curves,
-            distance stop vs convergence stop)
+  fig7      box task, 12 runs each: Fig 6 (paths in 3D) and Fig 7 (reward
+            curves, distance stop vs convergence stop), and RL alone
   fig8      box task, the plate moved over a 5 x 5 grid, 4 runs a point: Fig 8
   fig9      box task, RL alone, 23 starts x 22 runs: Figs 9, 10, 11
   fig15     box task, dynamical system + RL, same starts: Fig 15
@@ -122,7 +122,7 @@ def _describe(name: str, s: dict) -> str:
     if name == "all":
         return "all experiments: " + ", ".join(f"{k} {v:.0f} s" for k, v in s["parts"].items())
     if name == "fig7":
-        return "fig7 (box task)\n" + line("distance stop", s["distance_stop"]) + "\n" + line("convergence stop", s["convergence_stop"])
+        return "fig7 (box task)\n" + "\n".join(line(k, s[k]) for k in ("distance_stop", "convergence_stop", "rl_alone"))
     if name == "fig8":
         return f"fig8: {s['positions_mostly_solved']} of {s['valid_positions']} usable plate positions mostly solved"
     if name == "variants":

@@ -183,3 +183,34 @@ class DynamicalSystem:
             start_a, goal_a, mod, mode, None if robot is None else robot._core, None if scene is None else scene._core
         )
         return Trajectory(self.times, positions, velocities, blocked, goal_a)
+
+    def rollout_many(
+        self,
+        starts: ArrayLike,
+        goals: ArrayLike,
+        modulations: ArrayLike | None = None,
+        mode: Mode = "ds",
+        robot: "Robot | None" = None,
+        scene: "Scene | None" = None,
+    ) -> tuple[Float, NDArray[np.bool_]]:
+        """Many rollouts in one call (the GIL released, no Python per rollout).
+
+        ``starts`` is ``(M, s)``; ``goals`` ``(M, s)`` or one goal ``(s,)``;
+        ``modulations`` ``(M, N, s)`` or one ``(N, s)`` for all (zeros when
+        omitted). Returns the positions ``(M, N, s)`` and the blocked flags
+        ``(M, N - 1)``, each row as :meth:`rollout` would give it.
+        """
+        s, n = self.dof, self.n_samples
+        st = as_array(starts, "starts", (None, s))
+        g = np.asarray(goals, dtype=np.float64)
+        g = as_array(g, "goals", (s,) if g.ndim == 1 else (len(st), s))
+        if modulations is None:
+            mods = np.zeros((n, s))
+        else:
+            mods = np.asarray(modulations, dtype=np.float64)
+            mods = as_array(mods, "modulations", (n, s) if mods.ndim == 2 else (len(st), n, s))
+        if scene is not None and robot is None:
+            raise ValueError("a scene needs the robot whose links it tests: pass robot=")
+        return self._core.rollout_many(
+            st, g, mods, mode, None if robot is None else robot._core, None if scene is None else scene._core
+        )

@@ -157,25 +157,29 @@ def _settings_dict(s: Settings, **extra) -> dict:
 # -- Fig 6 / 7 -----------------------------------------------------------------
 def fig7(s: Settings) -> dict:
     """Box task, one obstacle, ``runs`` learners stopped by distance and as
-    many by reward convergence: Fig 6 (paths in 3D) and Fig 7 (mean reward
-    curves with the mean trials of each stop)."""
+    many by reward convergence (ds+rl), and ``runs`` learners of RL alone:
+    Fig 6 (paths in 3D) and Fig 7 (mean reward curves with the mean trials
+    of each stop)."""
     out = s.out
     task = tasks.box_task(config=s.config)
     e = s.experiment
     store = RunStore(out / "runs")
     cfg_d = s.nac.replace(stop="distance")
     cfg_c = s.nac.replace(stop="convergence")
+    cfg_rl = s.nac.replace(stop="distance", mode="rl")
     jobs = [Job(f"distance_{r:03d}", task, cfg_d, r) for r in range(e.runs)]
     jobs += [Job(f"convergence_{r:03d}", task, cfg_c, 1000 + r) for r in range(e.runs)]
+    jobs += [Job(f"rl_{r:03d}", task, cfg_rl, 2000 + r) for r in range(e.runs)]
     t0 = time.perf_counter()
     recs = run_jobs(store, jobs, s.seed, s.threads, s.progress, "fig7")
-    dist, conv = recs[: e.runs], recs[e.runs :]
+    dist, conv, rl = recs[: e.runs], recs[e.runs : 2 * e.runs], recs[2 * e.runs :]
     unlearned = task.robot.hand_position(task.rollout().positions)
     plots.fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
     plots.fig7(dist, conv, path=out / "fig7")
     summary = {
         "distance_stop": _stats(dist, cfg_d.max_trials),
         "convergence_stop": _stats(conv, cfg_c.max_trials),
+        "rl_alone": _stats(rl, cfg_rl.max_trials),
         "final_reward_convergence_mean": float(np.mean([r["rewards"][-1] for r in conv])),
         "plate": {"center": list(map(float, task.scene.obstacles[-1].center)), "yaw_deg": float(np.degrees(task.scene.obstacles[-1].rpy[2]))},
         "wall_time_s": time.perf_counter() - t0,
@@ -184,6 +188,7 @@ def fig7(s: Settings) -> dict:
     arrays = {
         "distance_trials": np.array([r["trials"] for r in dist]),
         "convergence_trials": np.array([r["trials"] for r in conv]),
+        "rl_trials": np.array([r["trials"] for r in rl]),
         "unlearned_hand": unlearned,
     }
     return _finish(out, "fig7", summary, arrays)

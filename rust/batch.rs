@@ -37,7 +37,8 @@ impl Batch {
     /// Validates every job up front, so a bad one fails before any runs.
     pub fn new(jobs: Vec<Job>) -> Result<Self, Error> {
         for (i, job) in jobs.iter().enumerate() {
-            Learner::new(&job.task, &job.config).map_err(|e| invalid(format!("learner {i}: {e}")))?;
+            Learner::new(&job.task, &job.config)
+                .map_err(|e| invalid(format!("learner {i}: {e}")))?;
         }
         let n = jobs.len();
         Ok(Self {
@@ -71,22 +72,36 @@ impl Batch {
             }
             builder = builder.num_threads(t);
         }
-        let pool = builder.build().map_err(|e| invalid(format!("cannot start worker threads: {e}")))?;
+        let pool = builder
+            .build()
+            .map_err(|e| invalid(format!("cannot start worker threads: {e}")))?;
         pool.install(|| {
-            self.jobs.par_iter().enumerate().for_each(|(i, job)| {
-                if self.cancel.load(Ordering::Relaxed) {
-                    return;
-                }
-                // Validated in `new`, so building the learner cannot fail here.
-                if let Ok(learner) = Learner::new(&job.task, &job.config) {
-                    let result = learner.run(job.seed, job.learner, &self.trials_done, &self.cancel);
-                    if !result.cancelled {
-                        self.results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(result);
-                        self.finished.lock().unwrap_or_else(|p| p.into_inner()).push(i);
-                        self.learners_done.fetch_add(1, Ordering::Relaxed);
+            // One stealable task per learner: learners take from milliseconds to
+            // seconds, and rayon's default chunks would leave a thread idle behind
+            // a chunk of slow ones.
+            self.jobs
+                .par_iter()
+                .enumerate()
+                .with_max_len(1)
+                .for_each(|(i, job)| {
+                    if self.cancel.load(Ordering::Relaxed) {
+                        return;
                     }
-                }
-            })
+                    // Validated in `new`, so building the learner cannot fail here.
+                    if let Ok(learner) = Learner::new(&job.task, &job.config) {
+                        let result =
+                            learner.run(job.seed, job.learner, &self.trials_done, &self.cancel);
+                        if !result.cancelled {
+                            self.results.lock().unwrap_or_else(|p| p.into_inner())[i] =
+                                Some(result);
+                            self.finished
+                                .lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .push(i);
+                            self.learners_done.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                })
         });
         Ok(())
     }
@@ -108,7 +123,10 @@ impl Batch {
     /// Takes the results in input order (None for learners that did not
     /// finish or were already taken).
     pub fn take_results(&self) -> Vec<Option<LearnerResult>> {
-        self.finished.lock().unwrap_or_else(|p| p.into_inner()).clear();
+        self.finished
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clear();
         let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
         results.iter_mut().map(Option::take).collect()
     }
@@ -117,7 +135,10 @@ impl Batch {
     pub fn take_finished(&self) -> Vec<(usize, LearnerResult)> {
         let indices = std::mem::take(&mut *self.finished.lock().unwrap_or_else(|p| p.into_inner()));
         let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
-        indices.into_iter().filter_map(|i| results[i].take().map(|r| (i, r))).collect()
+        indices
+            .into_iter()
+            .filter_map(|i| results[i].take().map(|r| (i, r)))
+            .collect()
     }
 }
 
@@ -129,8 +150,16 @@ mod tests {
     use crate::nac::{LearnMode, ModulationBasis, Reward};
 
     fn task(goal: [f64; 2]) -> Arc<Task> {
-        let params = DsParams { duration: 1.0, ..DsParams::default() };
-        let ds = DynamicalSystem::new(params, JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(), Contact::Slide).unwrap();
+        let params = DsParams {
+            duration: 1.0,
+            ..DsParams::default()
+        };
+        let ds = DynamicalSystem::new(
+            params,
+            JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(),
+            Contact::Slide,
+        )
+        .unwrap();
         let n = ds.n_samples();
         let basis = ModulationBasis {
             n,
@@ -154,7 +183,10 @@ mod tests {
     }
 
     fn jobs() -> Vec<Job> {
-        let cfg = Arc::new(NacConfig { mode: LearnMode::Rl, ..NacConfig::default() });
+        let cfg = Arc::new(NacConfig {
+            mode: LearnMode::Rl,
+            ..NacConfig::default()
+        });
         (0..6)
             .map(|i| Job {
                 task: task([0.2 + 0.1 * i as f64, 0.6]),
@@ -168,7 +200,11 @@ mod tests {
     fn run(jobs: Vec<Job>, threads: usize) -> Vec<LearnerResult> {
         let batch = Batch::new(jobs).unwrap();
         batch.run(Some(threads)).unwrap();
-        batch.take_results().into_iter().map(|r| r.unwrap()).collect()
+        batch
+            .take_results()
+            .into_iter()
+            .map(|r| r.unwrap())
+            .collect()
     }
 
     #[test]

@@ -34,7 +34,9 @@ impl ParryShape {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(invalid(format!("{name} must be positive and finite, got {v}")))
+                Err(invalid(format!(
+                    "{name} must be positive and finite, got {v}"
+                )))
             }
         };
         Ok(match prim {
@@ -44,11 +46,16 @@ impl ParryShape {
                 }
                 ParryShape::Cuboid(Cuboid::new(*half_extents))
             }
-            Primitive::Sphere { radius } => ParryShape::Ball(Ball::new(positive("sphere radius", *radius)?)),
+            Primitive::Sphere { radius } => {
+                ParryShape::Ball(Ball::new(positive("sphere radius", *radius)?))
+            }
             Primitive::Capsule { radius, length } => {
                 let r = positive("capsule radius", *radius)?;
                 let h = 0.5 * length.max(0.0);
-                ParryShape::Capsule(Segment::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h)), r)
+                ParryShape::Capsule(
+                    Segment::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h)),
+                    r,
+                )
             }
             Primitive::Cylinder { radius, length } => ParryShape::Cylinder(Cylinder::new(
                 0.5 * positive("cylinder length", *length)?,
@@ -60,7 +67,9 @@ impl ParryShape {
     /// The rotation from the primitive's frame (axis z) to parry's (axis y).
     fn correction(&self) -> Isometry3<f64> {
         match self {
-            ParryShape::Cylinder(_) => Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
+            ParryShape::Cylinder(_) => {
+                Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
+            }
             _ => Isometry3::identity(),
         }
     }
@@ -106,7 +115,13 @@ impl ParryShape {
 /// Capsule against box, decided without GJK where that is easy: the core
 /// segment in the box's frame against the box grown by the radius. Returns
 /// Some(verdict) when the cheap tests settle it, None otherwise.
-fn capsule_box_quick(pa: &Isometry3<f64>, seg: &Segment, r: f64, pb: &Isometry3<f64>, cuboid: &Cuboid) -> Option<bool> {
+fn capsule_box_quick(
+    pa: &Isometry3<f64>,
+    seg: &Segment,
+    r: f64,
+    pb: &Isometry3<f64>,
+    cuboid: &Cuboid,
+) -> Option<bool> {
     let to_box = pb.inv_mul(pa);
     let (a, b) = (to_box * seg.a, to_box * seg.b);
     let h = cuboid.half_extents;
@@ -118,7 +133,11 @@ fn capsule_box_quick(pa: &Isometry3<f64>, seg: &Segment, r: f64, pb: &Isometry3<
     }
     // An end point within the radius of the box: touching.
     let near = |p: &Point3<f64>| {
-        let d = Vector3::new((p.x.abs() - h.x).max(0.0), (p.y.abs() - h.y).max(0.0), (p.z.abs() - h.z).max(0.0));
+        let d = Vector3::new(
+            (p.x.abs() - h.x).max(0.0),
+            (p.y.abs() - h.y).max(0.0),
+            (p.z.abs() - h.z).max(0.0),
+        );
         d.norm_squared() <= r * r
     };
     if near(&a) || near(&b) {
@@ -161,7 +180,12 @@ impl Placed {
         let shape = ParryShape::new(prim)?;
         let pose = pose * shape.correction();
         let aabb = shape.aabb(&pose);
-        Ok(Self { name, shape, pose, aabb })
+        Ok(Self {
+            name,
+            shape,
+            pose,
+            aabb,
+        })
     }
 }
 
@@ -175,14 +199,22 @@ pub struct Body {
 
 impl Body {
     /// A body centred at `center` with roll-pitch-yaw `rpy` (URDF convention).
-    pub fn new(name: impl Into<String>, shape: Primitive, center: [f64; 3], rpy: [f64; 3]) -> Result<Self, Error> {
+    pub fn new(
+        name: impl Into<String>,
+        shape: Primitive,
+        center: [f64; 3],
+        rpy: [f64; 3],
+    ) -> Result<Self, Error> {
         if !center.iter().chain(&rpy).all(|v| v.is_finite()) {
             return Err(invalid("obstacle center and rpy must be finite"));
         }
         Ok(Self {
             name: name.into(),
             shape,
-            pose: Isometry3::from_parts(Translation3::from(center), UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])),
+            pose: Isometry3::from_parts(
+                Translation3::from(center),
+                UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+            ),
         })
     }
 }
@@ -196,7 +228,10 @@ pub struct Scene {
 impl Scene {
     pub fn new(obstacles: &[Body], forbidden: &[Body]) -> Result<Self, Error> {
         let place = |bodies: &[Body]| -> Result<Vec<Placed>, Error> {
-            bodies.iter().map(|b| Placed::new(b.name.clone(), &b.shape, b.pose)).collect()
+            bodies
+                .iter()
+                .map(|b| Placed::new(b.name.clone(), &b.shape, b.pose))
+                .collect()
         };
         Ok(Self {
             obstacles: place(obstacles)?,
@@ -256,9 +291,12 @@ impl Arm {
     pub fn new(chain: Chain) -> Result<Self, Error> {
         let mut shapes = Vec::new();
         for (i, link) in chain.links.iter().enumerate() {
-            let Some(last_dof) = link.last_dof else { continue };
+            let Some(last_dof) = link.last_dof else {
+                continue;
+            };
             for (prim, origin) in &link.collisions {
-                let shape = ParryShape::new(prim).map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
+                let shape = ParryShape::new(prim)
+                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
                 let local = origin * shape.correction();
                 shapes.push(LinkShape {
                     link: i,
@@ -390,8 +428,17 @@ impl SubsetMemo {
         Self {
             xs: vec![0.0; arm.dof()],
             cand: vec![0.0; arm.dof()],
-            poses: arm.chain.links.iter().map(|l| vec![None; patterns(l.last_dof)]).collect(),
-            verdicts: arm.shapes.iter().map(|s| vec![0; patterns(Some(s.last_dof))]).collect(),
+            poses: arm
+                .chain
+                .links
+                .iter()
+                .map(|l| vec![None; patterns(l.last_dof)])
+                .collect(),
+            verdicts: arm
+                .shapes
+                .iter()
+                .map(|s| vec![0; patterns(Some(s.last_dof))])
+                .collect(),
         }
     }
 
@@ -410,7 +457,13 @@ impl SubsetMemo {
         } else {
             let parent = self.pose(chain, k - 1, mask);
             let joint = &chain.joints[k - 1];
-            let value = joint.dof.map(|d| if mask & (1 << d) != 0 { self.cand[d] } else { self.xs[d] });
+            let value = joint.dof.map(|d| {
+                if mask & (1 << d) != 0 {
+                    self.cand[d]
+                } else {
+                    self.xs[d]
+                }
+            });
             chain.place(&parent, joint, value)
         };
         self.poses[k][key] = Some(p);
@@ -422,7 +475,11 @@ impl ArmInScene<'_> {
     /// The hand point at `q` (the buffer is reused).
     pub fn hand(&mut self, q: &[f64]) -> Vector3<f64> {
         self.arm.chain.link_poses_into(q, &mut self.poses);
-        self.arm.chain.hand_pose_from(&self.poses).translation.vector
+        self.arm
+            .chain
+            .hand_pose_from(&self.poses)
+            .translation
+            .vector
     }
 
     pub fn scene(&self) -> &Scene {
@@ -443,8 +500,12 @@ impl Obstruction for ArmInScene<'_> {
         let m = &mut self.memo;
         m.xs.copy_from_slice(xs);
         m.cand.copy_from_slice(cand);
-        m.poses.iter_mut().for_each(|v| v.iter_mut().for_each(|p| *p = None));
-        m.verdicts.iter_mut().for_each(|v| v.iter_mut().for_each(|x| *x = 0));
+        m.poses
+            .iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|p| *p = None));
+        m.verdicts
+            .iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|x| *x = 0));
     }
 
     fn blocks_subset(&mut self, _trial: &[f64], mask: u32, first_moved: usize) -> bool {
@@ -481,7 +542,15 @@ mod tests {
     }
 
     fn cube(center: [f64; 3], half: f64) -> Body {
-        Body::new("cube", Primitive::Box { half_extents: Vector3::repeat(half) }, center, [0.0; 3]).unwrap()
+        Body::new(
+            "cube",
+            Primitive::Box {
+                half_extents: Vector3::repeat(half),
+            },
+            center,
+            [0.0; 3],
+        )
+        .unwrap()
     }
 
     #[test]
@@ -489,7 +558,8 @@ mod tests {
         let arm = arm();
         // At q = 0 the forearm axis runs along x from 0.111 to 0.282 at y = -0.111, z = 0, radius 0.022.
         let q = [0.0; 4];
-        let above = |gap: f64| Scene::new(&[cube([0.2, -0.111, 0.022 + gap + 0.01], 0.01)], &[]).unwrap();
+        let above =
+            |gap: f64| Scene::new(&[cube([0.2, -0.111, 0.022 + gap + 0.01], 0.01)], &[]).unwrap();
         assert!((arm.distance(&q, &above(0.03)).unwrap() - 0.03).abs() < 1e-9);
         assert!(!arm.in_collision(&q, &above(0.001)).unwrap());
         assert!(arm.in_collision(&q, &above(-0.001)).unwrap());
@@ -497,10 +567,16 @@ mod tests {
         assert!(arm.in_collision(&q, &inside).unwrap());
         assert_eq!(
             arm.touches(&q, &inside).unwrap(),
-            vec![Touch { link: "forearm".into(), obstacle: "cube".into() }]
+            vec![Touch {
+                link: "forearm".into(),
+                obstacle: "cube".into()
+            }]
         );
         // The torso (a base-link shape) is never tested: it does not move.
-        assert_eq!(arm.collision_links(), vec!["upper_arm".to_string(), "forearm".to_string()]);
+        assert_eq!(
+            arm.collision_links(),
+            vec!["upper_arm".to_string(), "forearm".to_string()]
+        );
     }
 
     #[test]
@@ -510,7 +586,9 @@ mod tests {
         let scene = Scene::new(&[], &[vol]).unwrap();
         assert!(arm.hand_in_forbidden(&[0.0; 4], &scene).unwrap());
         assert!(!arm.in_collision(&[0.0; 4], &scene).unwrap());
-        assert!(!arm.hand_in_forbidden(&[0.3, 0.0, 0.0, 0.0], &scene).unwrap());
+        assert!(!arm
+            .hand_in_forbidden(&[0.3, 0.0, 0.0, 0.0], &scene)
+            .unwrap());
     }
 
     #[test]
@@ -518,7 +596,15 @@ mod tests {
         let arm = arm();
         // Swing the straight arm down (shoulder pitch 0 -> 1.4) and out (roll -> -1.0)
         // through a plate below it; only by rolling out first can it pass the plate.
-        let wall = Body::new("wall", Primitive::Box { half_extents: Vector3::new(0.05, 0.15, 0.005) }, [0.25, -0.111, -0.12], [0.0; 3]).unwrap();
+        let wall = Body::new(
+            "wall",
+            Primitive::Box {
+                half_extents: Vector3::new(0.05, 0.15, 0.005),
+            },
+            [0.25, -0.111, -0.12],
+            [0.0; 3],
+        )
+        .unwrap();
         let scene = Scene::new(&[wall], &[]).unwrap();
         let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
         let start = [0.0, -0.05, 0.0, -0.05];
@@ -527,15 +613,28 @@ mod tests {
             let ds = DynamicalSystem::new(DsParams::default(), limits.clone(), contact).unwrap();
             let zero = vec![0.0; ds.n_samples() * 4];
             let mut check = arm.checker(&scene);
-            let traj = ds.rollout(&start, &goal, &zero, Mode::Ds, &mut check).unwrap();
-            assert!(traj.blocked.iter().any(|&b| b), "{contact:?} should touch the wall");
+            let traj = ds
+                .rollout(&start, &goal, &zero, Mode::Ds, &mut check)
+                .unwrap();
+            assert!(
+                traj.blocked.iter().any(|&b| b),
+                "{contact:?} should touch the wall"
+            );
             for n in 0..traj.len() {
-                assert!(!arm.in_collision(traj.position(n), &scene).unwrap(), "{contact:?} inside at {n}");
+                assert!(
+                    !arm.in_collision(traj.position(n), &scene).unwrap(),
+                    "{contact:?} inside at {n}"
+                );
             }
             let pitch_end = traj.last()[0];
             match contact {
-                Contact::Freeze => assert!(pitch_end < 0.7, "freeze stops at the plate: {pitch_end}"),
-                Contact::Slide => assert!((pitch_end - 1.4).abs() < 0.05, "slide gets past the plate: {pitch_end}"),
+                Contact::Freeze => {
+                    assert!(pitch_end < 0.7, "freeze stops at the plate: {pitch_end}")
+                }
+                Contact::Slide => assert!(
+                    (pitch_end - 1.4).abs() < 0.05,
+                    "slide gets past the plate: {pitch_end}"
+                ),
             }
         }
     }

@@ -35,7 +35,12 @@ pub fn joint_limit_factor(q: f64, qmin: f64, qmax: f64) -> f64 {
     if q < qmin || q > qmax {
         return 0.0;
     }
-    let x = 1.52 * (q - 0.5 * (qmin + qmax)) / (qmax - qmin);
+    limit_factor_of(1.52 * (q - 0.5 * (qmin + qmax)) / (qmax - qmin))
+}
+
+/// `1 - |artanh(x)|^10` for the scaled offset `x = 1.52 (q - qmean) / (qmax - qmin)`.
+#[inline]
+fn limit_factor_of(x: f64) -> f64 {
     // artanh(x) = ln((1 + x) / (1 - x)) / 2: one ln, cheaper than libm's atanh;
     // its rounding near x = 0 vanishes in the tenth power.
     let a = 0.5 * ((1.0 + x) / (1.0 - x)).ln();
@@ -176,7 +181,9 @@ impl DsParams {
             ("duration", self.duration),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(format!("{name} must be positive and finite, got {v}")));
+                return Err(invalid(format!(
+                    "{name} must be positive and finite, got {v}"
+                )));
             }
         }
         if self.duration < self.dt {
@@ -286,6 +293,9 @@ pub struct DynamicalSystem {
     /// largest first: `subset_groups[i]` is the range of `subsets` of one size.
     subsets: Vec<u32>,
     subset_groups: Vec<(usize, usize)>,
+    /// Per joint, eq 14's centre and `1.52 / (qmax - qmin)` (0 when unlimited, so L = 1).
+    limit_centre: Vec<f64>,
+    limit_scale: Vec<f64>,
 }
 
 impl DynamicalSystem {
@@ -301,12 +311,17 @@ impl DynamicalSystem {
             )));
         }
         let (subsets, subset_groups) = proper_subsets(s.min(MAX_SLIDE_JOINTS));
+        let bounded = |i: usize| limits.lower[i].is_finite() && limits.upper[i].is_finite();
+        let limit_centre = (0..s).map(|i| if bounded(i) { 0.5 * (limits.lower[i] + limits.upper[i]) } else { 0.0 }).collect();
+        let limit_scale = (0..s).map(|i| if bounded(i) { 1.52 / (limits.upper[i] - limits.lower[i]) } else { 0.0 }).collect();
         Ok(Self {
             params,
             limits,
             contact,
             subsets,
             subset_groups,
+            limit_centre,
+            limit_scale,
         })
     }
 
@@ -319,7 +334,12 @@ impl DynamicalSystem {
     }
 
     /// Checks the inputs of a rollout, naming the offending argument.
-    pub fn check_inputs(&self, start: &[f64], goal: &[f64], modulation: &[f64]) -> Result<(), Error> {
+    pub fn check_inputs(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        modulation: &[f64],
+    ) -> Result<(), Error> {
         let s = self.dof();
         let n = self.n_samples();
         check_vector("start", start, s)?;
@@ -357,8 +377,91 @@ impl DynamicalSystem {
         self.check_inputs(start, goal, modulation)?;
         let mut ws = Workspace::new(self.dof());
         let mut traj = Trajectory::new(self.n_samples(), self.dof());
-        self.rollout_into(start, goal, modulation, mode, obstruction, &mut ws, &mut traj);
+        self.rollout_into(
+            start,
+            goal,
+            modulation,
+            mode,
+            obstruction,
+            &mut ws,
+            &mut traj,
+        );
         Ok(traj)
+    }
+
+    /// Many rollouts, one per row of `starts` (M x s), toward the matching
+    /// row of `goals` (M x s, or one goal of s values for all), each with
+    /// its own modulation (M x N x s) or one for all (N x s). Writes the
+    /// positions (M x N x s) and blocked flags (M x (N-1)) into `positions`
+    /// and `blocked`, reusing one workspace.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rollout_many<O: Obstruction>(
+        &self,
+        starts: &[f64],
+        goals: &[f64],
+        modulations: &[f64],
+        mode: Mode,
+        obstruction: &mut O,
+        positions: &mut [f64],
+        blocked: &mut [bool],
+    ) -> Result<(), Error> {
+        let (s, n) = (self.dof(), self.n_samples());
+        if s == 0 || starts.len() % s != 0 {
+            return Err(invalid(format!(
+                "starts must have shape (M, {s}), got {} values",
+                starts.len()
+            )));
+        }
+        let m = starts.len() / s;
+        let goal_rows = if goals.len() == s { 1 } else { m };
+        if goals.len() != goal_rows * s {
+            return Err(invalid(format!(
+                "goals must have shape ({m}, {s}) or ({s},), got {} values",
+                goals.len()
+            )));
+        }
+        let mod_rows = if modulations.len() == n * s { 1 } else { m };
+        if modulations.len() != mod_rows * n * s {
+            return Err(invalid(format!(
+                "modulations must have shape ({m}, {n}, {s}) or ({n}, {s}), got {} values",
+                modulations.len()
+            )));
+        }
+        if positions.len() != m * n * s || blocked.len() != m * (n - 1) {
+            return Err(invalid("output buffers have the wrong size"));
+        }
+        let row = |data: &'_ [f64], rows: usize, len: usize, i: usize| -> std::ops::Range<usize> {
+            let r = if rows == 1 { 0 } else { i };
+            let _ = data;
+            r * len..(r + 1) * len
+        };
+        for i in 0..m {
+            let (st, gl, md) = (
+                &starts[i * s..(i + 1) * s],
+                &goals[row(goals, goal_rows, s, i)],
+                &modulations[row(modulations, mod_rows, n * s, i)],
+            );
+            self.check_inputs(st, gl, md)
+                .map_err(|e| invalid(format!("rollout {i}: {e}")))?;
+        }
+        let mut ws = Workspace::new(s);
+        let mut traj = Trajectory::new(n, s);
+        for i in 0..m {
+            let goal = &goals[row(goals, goal_rows, s, i)];
+            let u = &modulations[row(modulations, mod_rows, n * s, i)];
+            self.rollout_into(
+                &starts[i * s..(i + 1) * s],
+                goal,
+                u,
+                mode,
+                obstruction,
+                &mut ws,
+                &mut traj,
+            );
+            positions[i * n * s..(i + 1) * n * s].copy_from_slice(&traj.positions);
+            blocked[i * (n - 1)..(i + 1) * (n - 1)].copy_from_slice(&traj.blocked);
+        }
+        Ok(())
     }
 
     /// One rollout from rest at `start` (SPEC 3), written into `traj`.
@@ -385,6 +488,7 @@ impl DynamicalSystem {
             dt,
             duration,
         } = self.params;
+        let inv_dt = 1.0 / dt;
         ws.xs.copy_from_slice(start);
         ws.vs.iter_mut().for_each(|v| *v = 0.0);
         traj.positions[..s].copy_from_slice(&ws.xs);
@@ -405,7 +509,8 @@ impl DynamicalSystem {
                     let v = ws.vs[i] + acc * dt; // eq 9
                     (1.0 - g) * v + g * u[i] // eq 10
                 };
-                let l = joint_limit_factor(ws.xs[i], lo, hi); // eq 14
+                // eq 14; xs stays inside the limits (checked start, clamped steps)
+                let l = limit_factor_of((ws.xs[i] - self.limit_centre[i]) * self.limit_scale[i]);
                 ws.cand[i] = (ws.xs[i] + l * vd * dt).clamp(lo, hi); // eq 12, clamped
             }
 
@@ -421,7 +526,7 @@ impl DynamicalSystem {
                 };
                 if moved {
                     for i in 0..s {
-                        ws.vs[i] = (ws.trial[i] - ws.xs[i]) / dt;
+                        ws.vs[i] = (ws.trial[i] - ws.xs[i]) * inv_dt;
                     }
                     ws.xs.copy_from_slice(&ws.trial);
                 } else {
@@ -429,7 +534,7 @@ impl DynamicalSystem {
                 }
             } else {
                 for i in 0..s {
-                    ws.vs[i] = (ws.cand[i] - ws.xs[i]) / dt;
+                    ws.vs[i] = (ws.cand[i] - ws.xs[i]) * inv_dt;
                 }
                 ws.xs.copy_from_slice(&ws.cand);
             }
@@ -513,7 +618,10 @@ mod tests {
         let at_limit = joint_limit_factor(2.0, -1.0, 2.0);
         assert!((at_limit - 0.0372).abs() < 1e-3, "{at_limit}");
         assert_eq!(joint_limit_factor(2.1, -1.0, 2.0), 0.0);
-        assert_eq!(joint_limit_factor(5.0, f64::NEG_INFINITY, f64::INFINITY), 1.0);
+        assert_eq!(
+            joint_limit_factor(5.0, f64::NEG_INFINITY, f64::INFINITY),
+            1.0
+        );
         // Symmetric about the centre and decreasing toward the limits.
         let a = joint_limit_factor(1.9, -1.0, 2.0);
         let b = joint_limit_factor(-0.9, -1.0, 2.0);
@@ -524,15 +632,26 @@ mod tests {
     fn unmodulated_system_converges_to_goal() {
         // Far from the limits and with time to settle, the attractor wins.
         let limits = JointLimits::new(vec![-3.0; 4], vec![3.0; 4]).unwrap();
-        let params = DsParams { duration: 4.0, ..DsParams::default() };
+        let params = DsParams {
+            duration: 4.0,
+            ..DsParams::default()
+        };
         let ds = DynamicalSystem::new(params, limits, Contact::Slide).unwrap();
         let n = ds.n_samples();
         let zero = vec![0.0; n * 4];
         for k in 0..20 {
-            let start: Vec<f64> = (0..4).map(|i| ((k * 7 + i * 3) % 11) as f64 * 0.3 - 1.5).collect();
+            let start: Vec<f64> = (0..4)
+                .map(|i| ((k * 7 + i * 3) % 11) as f64 * 0.3 - 1.5)
+                .collect();
             let goal = [0.3, -0.4, 0.8, -1.0];
-            let traj = ds.rollout(&start, &goal, &zero, Mode::Ds, &mut Unobstructed).unwrap();
-            assert!(traj.final_distance(&goal) < 1e-3, "start {start:?}: {}", traj.final_distance(&goal));
+            let traj = ds
+                .rollout(&start, &goal, &zero, Mode::Ds, &mut Unobstructed)
+                .unwrap();
+            assert!(
+                traj.final_distance(&goal) < 1e-3,
+                "start {start:?}: {}",
+                traj.final_distance(&goal)
+            );
         }
     }
 
@@ -542,7 +661,15 @@ mod tests {
         let ds = DynamicalSystem::new(DsParams::default(), limits, Contact::Slide).unwrap();
         let n = ds.n_samples();
         let u: Vec<f64> = (0..n * 2).map(|i| ((i as f64) * 0.37).sin()).collect();
-        let traj = ds.rollout(&[0.1, -0.2], &[0.0, 0.0], &u, Mode::Modulation, &mut Unobstructed).unwrap();
+        let traj = ds
+            .rollout(
+                &[0.1, -0.2],
+                &[0.0, 0.0],
+                &u,
+                Mode::Modulation,
+                &mut Unobstructed,
+            )
+            .unwrap();
         let mut x = [0.1, -0.2];
         for step in 0..n - 1 {
             for i in 0..2 {
@@ -559,7 +686,15 @@ mod tests {
         let ds = system(3, Contact::Slide);
         let n = ds.n_samples();
         let u = vec![40.0; n * 3];
-        let traj = ds.rollout(&[0.0; 3], &[0.0; 3], &u, Mode::Modulation, &mut Unobstructed).unwrap();
+        let traj = ds
+            .rollout(
+                &[0.0; 3],
+                &[0.0; 3],
+                &u,
+                Mode::Modulation,
+                &mut Unobstructed,
+            )
+            .unwrap();
         assert!(traj.positions.iter().all(|&q| (-2.0..=2.0).contains(&q)));
         assert!(traj.last().iter().all(|&q| q > 1.9));
     }
@@ -578,7 +713,9 @@ mod tests {
         for (contact, expect_q1) in [(Contact::Freeze, false), (Contact::Slide, true)] {
             let ds = system(2, contact);
             let zero = vec![0.0; ds.n_samples() * 2];
-            let traj = ds.rollout(&[0.0, 0.0], &goal, &zero, Mode::Ds, &mut Wall).unwrap();
+            let traj = ds
+                .rollout(&[0.0, 0.0], &goal, &zero, Mode::Ds, &mut Wall)
+                .unwrap();
             assert!(traj.positions.chunks(2).all(|q| q[0] <= 0.5));
             assert!(traj.blocked.iter().any(|&b| b));
             let q1 = traj.last()[1];
@@ -602,11 +739,34 @@ mod tests {
         let ds = system(2, Contact::Slide);
         let n = ds.n_samples();
         let u = vec![0.0; n * 2];
-        assert!(ds.rollout(&[0.0], &[0.0, 0.0], &u, Mode::Ds, &mut Unobstructed).is_err());
-        assert!(ds.rollout(&[f64::NAN, 0.0], &[0.0, 0.0], &u, Mode::Ds, &mut Unobstructed).is_err());
-        assert!(ds.rollout(&[0.0, 0.0], &[0.0, 0.0], &u[1..], Mode::Ds, &mut Unobstructed).is_err());
-        assert!(ds.rollout(&[3.0, 0.0], &[0.0, 0.0], &u, Mode::Ds, &mut Unobstructed).is_err());
-        let bad = DsParams { dt: -1.0, ..DsParams::default() };
+        assert!(ds
+            .rollout(&[0.0], &[0.0, 0.0], &u, Mode::Ds, &mut Unobstructed)
+            .is_err());
+        assert!(ds
+            .rollout(
+                &[f64::NAN, 0.0],
+                &[0.0, 0.0],
+                &u,
+                Mode::Ds,
+                &mut Unobstructed
+            )
+            .is_err());
+        assert!(ds
+            .rollout(
+                &[0.0, 0.0],
+                &[0.0, 0.0],
+                &u[1..],
+                Mode::Ds,
+                &mut Unobstructed
+            )
+            .is_err());
+        assert!(ds
+            .rollout(&[3.0, 0.0], &[0.0, 0.0], &u, Mode::Ds, &mut Unobstructed)
+            .is_err());
+        let bad = DsParams {
+            dt: -1.0,
+            ..DsParams::default()
+        };
         assert!(DynamicalSystem::new(bad, JointLimits::unlimited(2), Contact::Slide).is_err());
         assert!(JointLimits::new(vec![1.0], vec![0.0]).is_err());
     }

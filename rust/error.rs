@@ -37,7 +37,10 @@ pub(crate) fn check_vector(name: &str, values: &[f64], expected: usize) -> Resul
         )));
     }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(invalid(format!("{name}[{i}] is not finite ({})", values[i])));
+        return Err(invalid(format!(
+            "{name}[{i}] is not finite ({})",
+            values[i]
+        )));
     }
     Ok(())
 }

@@ -40,9 +40,14 @@ impl ChainJoint {
     #[inline]
     fn motion(&self, q: f64) -> Isometry3<f64> {
         match self.kind {
-            JointKind::Prismatic => Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q),
+            JointKind::Prismatic => {
+                Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
+            }
             // `axis` is a unit vector (normalised at load), so one sin_cos of q/2 suffices.
-            _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.axis), q)),
+            _ => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.axis), q),
+            ),
         }
     }
 }
@@ -51,12 +56,22 @@ impl ChainJoint {
 /// capsules run along their local z axis (the URDF convention).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Primitive {
-    Box { half_extents: Vector3<f64> },
-    Sphere { radius: f64 },
+    Box {
+        half_extents: Vector3<f64>,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// `length` is the length of the cylinder along z.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
     /// `length` is the distance between the centres of the two hemispheres.
-    Capsule { radius: f64, length: f64 },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
 }
 
 /// A link of the chain with its collision primitives.
@@ -134,31 +149,47 @@ fn pose(xyz: &[f64; 3], rpy: &[f64; 3]) -> Isometry3<f64> {
 impl Chain {
     /// Parses URDF text and cuts the chain `spec` asks for.
     pub fn from_urdf_str(text: &str, spec: &ChainSpec) -> Result<Self, Error> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::Urdf(format!("cannot read URDF: {e}")))?;
+        let robot = urdf_rs::read_from_string(text)
+            .map_err(|e| Error::Urdf(format!("cannot read URDF: {e}")))?;
         Self::from_robot(&robot, spec)
     }
 
     /// Reads a URDF file and cuts the chain `spec` asks for.
     pub fn from_urdf_file(path: &str, spec: &ChainSpec) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Urdf(format!("cannot read URDF file {path:?}: {e}")))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Urdf(format!("cannot read URDF file {path:?}: {e}")))?;
         Self::from_urdf_str(&text, spec)
     }
 
     fn from_robot(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Self, Error> {
-        let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        let links: HashMap<&str, &urdf_rs::Link> =
+            robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
         for j in &robot.joints {
             if !links.contains_key(j.parent.link.as_str()) {
-                return Err(Error::Urdf(format!("joint {:?} names a parent link {:?} that does not exist", j.name, j.parent.link)));
+                return Err(Error::Urdf(format!(
+                    "joint {:?} names a parent link {:?} that does not exist",
+                    j.name, j.parent.link
+                )));
             }
             if !links.contains_key(j.child.link.as_str()) {
-                return Err(Error::Urdf(format!("joint {:?} names a child link {:?} that does not exist", j.name, j.child.link)));
+                return Err(Error::Urdf(format!(
+                    "joint {:?} names a child link {:?} that does not exist",
+                    j.name, j.child.link
+                )));
             }
             if parent_joint.insert(j.child.link.as_str(), j).is_some() {
-                return Err(Error::Urdf(format!("link {:?} has more than one parent joint", j.child.link)));
+                return Err(Error::Urdf(format!(
+                    "link {:?} has more than one parent joint",
+                    j.child.link
+                )));
             }
         }
-        let has_children: std::collections::HashSet<&str> = robot.joints.iter().map(|j| j.parent.link.as_str()).collect();
+        let has_children: std::collections::HashSet<&str> = robot
+            .joints
+            .iter()
+            .map(|j| j.parent.link.as_str())
+            .collect();
 
         let tip = match &spec.tip_link {
             Some(t) => {
@@ -168,10 +199,19 @@ impl Chain {
                 t.clone()
             }
             None => {
-                let leaves: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).filter(|n| !has_children.contains(n)).collect();
+                let leaves: Vec<&str> = robot
+                    .links
+                    .iter()
+                    .map(|l| l.name.as_str())
+                    .filter(|n| !has_children.contains(n))
+                    .collect();
                 match leaves.as_slice() {
                     [one] => one.to_string(),
-                    [] => return Err(Error::Urdf("the URDF has no leaf link to use as tip".into())),
+                    [] => {
+                        return Err(Error::Urdf(
+                            "the URDF has no leaf link to use as tip".into(),
+                        ))
+                    }
                     many => {
                         return Err(Error::Urdf(format!(
                             "the URDF tree has {} leaf links ({}); name the tip link",
@@ -205,7 +245,9 @@ impl Chain {
                 }
                 None => {
                     if let Some(b) = &spec.base_link {
-                        return Err(Error::Urdf(format!("there is no chain from base link {b:?} to tip link {tip:?}")));
+                        return Err(Error::Urdf(format!(
+                            "there is no chain from base link {b:?} to tip link {tip:?}"
+                        )));
                     }
                     break;
                 }
@@ -215,7 +257,12 @@ impl Chain {
         let base = link.to_string();
 
         let mut ignored = Vec::new();
-        let mut chain_links = vec![Self::link_of(links[base.as_str()], None, spec.ignore_meshes, &mut ignored)?];
+        let mut chain_links = vec![Self::link_of(
+            links[base.as_str()],
+            None,
+            spec.ignore_meshes,
+            &mut ignored,
+        )?];
         let mut joints = Vec::new();
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
         let mut last_dof: Option<usize> = None;
@@ -226,7 +273,10 @@ impl Chain {
                 urdf_rs::JointType::Prismatic => JointKind::Prismatic,
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
                 ref other => {
-                    return Err(Error::Urdf(format!("joint {:?} has unsupported type {other:?}", j.name)));
+                    return Err(Error::Urdf(format!(
+                        "joint {:?} has unsupported type {other:?}",
+                        j.name
+                    )));
                 }
             };
             let axis = Vector3::from(j.axis.xyz.0);
@@ -234,7 +284,10 @@ impl Chain {
                 None
             } else {
                 if axis.norm() < 1e-12 || !axis.iter().all(|a| a.is_finite()) {
-                    return Err(Error::Urdf(format!("joint {:?} has a zero or invalid axis", j.name)));
+                    return Err(Error::Urdf(format!(
+                        "joint {:?} has a zero or invalid axis",
+                        j.name
+                    )));
                 }
                 let (lo, hi) = match kind {
                     JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
@@ -257,13 +310,24 @@ impl Chain {
                 kind,
                 origin_is_identity: origin == Isometry3::identity(),
                 origin,
-                axis: if axis.norm() > 0.0 { axis.normalize() } else { axis },
+                axis: if axis.norm() > 0.0 {
+                    axis.normalize()
+                } else {
+                    axis
+                },
                 dof,
             });
-            chain_links.push(Self::link_of(links[j.child.link.as_str()], last_dof, spec.ignore_meshes, &mut ignored)?);
+            chain_links.push(Self::link_of(
+                links[j.child.link.as_str()],
+                last_dof,
+                spec.ignore_meshes,
+                &mut ignored,
+            )?);
         }
         if lower.is_empty() {
-            return Err(Error::Urdf(format!("the chain from {base:?} to {tip:?} has no movable joint")));
+            return Err(Error::Urdf(format!(
+                "the chain from {base:?} to {tip:?} has no movable joint"
+            )));
         }
         let off = spec.tip_offset;
         if !off.iter().all(|v| v.is_finite()) {
@@ -280,7 +344,12 @@ impl Chain {
         })
     }
 
-    fn link_of(link: &urdf_rs::Link, last_dof: Option<usize>, ignore_meshes: bool, ignored: &mut Vec<String>) -> Result<ChainLink, Error> {
+    fn link_of(
+        link: &urdf_rs::Link,
+        last_dof: Option<usize>,
+        ignore_meshes: bool,
+        ignored: &mut Vec<String>,
+    ) -> Result<ChainLink, Error> {
         let mut collisions = Vec::new();
         for c in &link.collision {
             let prim = match &c.geometry {
@@ -324,7 +393,11 @@ impl Chain {
     }
 
     pub fn joint_names(&self) -> Vec<String> {
-        self.joints.iter().filter(|j| j.dof.is_some()).map(|j| j.name.clone()).collect()
+        self.joints
+            .iter()
+            .filter(|j| j.dof.is_some())
+            .map(|j| j.name.clone())
+            .collect()
     }
 
     pub fn check_q(&self, q: &[f64]) -> Result<(), Error> {
@@ -351,8 +424,17 @@ impl Chain {
     /// The pose of `joint`'s child link from its parent's pose and the joint
     /// value (None for a fixed joint): `parent * origin * motion(value)`.
     #[inline]
-    pub fn place(&self, parent: &Isometry3<f64>, joint: &ChainJoint, value: Option<f64>) -> Isometry3<f64> {
-        let mut pose = if joint.origin_is_identity { *parent } else { parent * joint.origin };
+    pub fn place(
+        &self,
+        parent: &Isometry3<f64>,
+        joint: &ChainJoint,
+        value: Option<f64>,
+    ) -> Isometry3<f64> {
+        let mut pose = if joint.origin_is_identity {
+            *parent
+        } else {
+            parent * joint.origin
+        };
         if let Some(v) = value {
             pose *= joint.motion(v);
         }
@@ -400,7 +482,10 @@ impl Chain {
         let mut colmajor = vec![0.0; 3 * self.dof()];
         self.jacobian_from(&poses, &mut colmajor);
         let n = self.dof();
-        Ok((0..3).flat_map(|r| (0..n).map(move |c| (r, c))).map(|(r, c)| colmajor[3 * c + r]).collect())
+        Ok((0..3)
+            .flat_map(|r| (0..n).map(move |c| (r, c)))
+            .map(|(r, c)| colmajor[3 * c + r])
+            .collect())
     }
 
     /// Damped least-squares IK of the hand point to `target` from `q0`, within
@@ -422,7 +507,10 @@ impl Chain {
             }
             let seed: Vec<f64> = (0..self.dof())
                 .map(|d| {
-                    let (lo, hi) = (self.lower[d].max(-std::f64::consts::PI), self.upper[d].min(std::f64::consts::PI));
+                    let (lo, hi) = (
+                        self.lower[d].max(-std::f64::consts::PI),
+                        self.upper[d].min(std::f64::consts::PI),
+                    );
                     lo + (hi - lo) * radical_inverse(k, PRIMES[d % PRIMES.len()])
                 })
                 .collect();
@@ -441,15 +529,28 @@ impl Chain {
     /// so among the configurations reaching `target` it drifts to the one
     /// nearest the posture `rest` along the self-motion manifold. Starting
     /// from the previous sample of a path, it follows the path on one branch.
-    pub fn ik_posture(&self, target: &[f64; 3], q0: &[f64], rest: &[f64], gain: f64, opts: &IkOptions) -> Result<IkSolution, Error> {
+    pub fn ik_posture(
+        &self,
+        target: &[f64; 3],
+        q0: &[f64],
+        rest: &[f64],
+        gain: f64,
+        opts: &IkOptions,
+    ) -> Result<IkSolution, Error> {
         self.check_q(q0)?;
         check_vector("rest", rest, self.dof())?;
         check_vector("target", target, 3)?;
         if !(gain >= 0.0 && gain.is_finite()) {
-            return Err(invalid(format!("posture gain must be non-negative, got {gain}")));
+            return Err(invalid(format!(
+                "posture gain must be non-negative, got {gain}"
+            )));
         }
         let n = self.dof();
-        let mut q: Vec<f64> = q0.iter().zip(self.lower.iter().zip(&self.upper)).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
+        let mut q: Vec<f64> = q0
+            .iter()
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|(x, (lo, hi))| x.clamp(*lo, *hi))
+            .collect();
         let mut poses = vec![Isometry3::identity(); self.links.len()];
         let mut jac = vec![0.0; 3 * n];
         let mut pull = vec![0.0; n];
@@ -481,12 +582,22 @@ impl Chain {
                 q[c] = new;
             }
             if residual < opts.tolerance && step2.sqrt() < opts.tolerance {
-                return Ok(IkSolution { q, reached: true, residual, iterations: it });
+                return Ok(IkSolution {
+                    q,
+                    reached: true,
+                    residual,
+                    iterations: it,
+                });
             }
         }
         self.link_poses_into(&q, &mut poses);
         residual = residual.min((target - self.hand_pose_from(&poses).translation.vector).norm());
-        Ok(IkSolution { reached: residual < opts.tolerance, q, residual, iterations: opts.max_iterations })
+        Ok(IkSolution {
+            reached: residual < opts.tolerance,
+            q,
+            residual,
+            iterations: opts.max_iterations,
+        })
     }
 
     fn ik_from(&self, target: &[f64; 3], q0: &[f64], opts: &IkOptions) -> IkSolution {
@@ -510,7 +621,12 @@ impl Chain {
         let mut lambda = opts.damping;
         for it in 0..opts.max_iterations {
             if err.norm() < opts.tolerance {
-                return IkSolution { q, reached: true, residual: err.norm(), iterations: it };
+                return IkSolution {
+                    q,
+                    reached: true,
+                    residual: err.norm(),
+                    iterations: it,
+                };
             }
             self.link_poses_into(&q, &mut poses);
             self.jacobian_from(&poses, &mut jac);
@@ -519,7 +635,9 @@ impl Chain {
                 let col = Vector3::new(jac[3 * c], jac[3 * c + 1], jac[3 * c + 2]);
                 jjt += col * col.transpose();
             }
-            let Some(y) = jjt.cholesky().map(|ch| ch.solve(&err)) else { break };
+            let Some(y) = jjt.cholesky().map(|ch| ch.solve(&err)) else {
+                break;
+            };
             for c in 0..n {
                 trial[c] = q[c] + jac[3 * c] * y.x + jac[3 * c + 1] * y.y + jac[3 * c + 2] * y.z;
             }
@@ -537,7 +655,12 @@ impl Chain {
             }
         }
         let residual = err.norm();
-        IkSolution { reached: residual < opts.tolerance, q, residual, iterations: opts.max_iterations }
+        IkSolution {
+            reached: residual < opts.tolerance,
+            q,
+            residual,
+            iterations: opts.max_iterations,
+        }
     }
 }
 
@@ -577,11 +700,25 @@ mod tests {
         assert_eq!(c.dof(), 4);
         let close = |a: Vector3<f64>, b: [f64; 3]| (a - Vector3::from(b)).norm() < 1e-12;
         assert!(close(hand(&c, [0.0; 4]), [0.282, -0.111, 0.0]));
-        assert!(close(hand(&c, [90.0, 0.0, 0.0, 0.0]), [0.0, -0.111, -0.282]));
+        assert!(close(
+            hand(&c, [90.0, 0.0, 0.0, 0.0]),
+            [0.0, -0.111, -0.282]
+        ));
         assert!(close(hand(&c, [0.0, -90.0, 0.0, 0.0]), [0.0, -0.393, 0.0]));
-        assert!(close(hand(&c, [0.0, 0.0, 0.0, -90.0]), [0.111, -0.111, 0.171]));
-        let deg: Vec<f64> = c.lower.iter().chain(&c.upper).map(|r| r.to_degrees().round()).collect();
-        assert_eq!(deg, vec![-90.0, -95.0, -90.0, -114.0, 150.0, 0.0, 90.0, 0.0]);
+        assert!(close(
+            hand(&c, [0.0, 0.0, 0.0, -90.0]),
+            [0.111, -0.111, 0.171]
+        ));
+        let deg: Vec<f64> = c
+            .lower
+            .iter()
+            .chain(&c.upper)
+            .map(|r| r.to_degrees().round())
+            .collect();
+        assert_eq!(
+            deg,
+            vec![-90.0, -95.0, -90.0, -114.0, 150.0, 0.0, 90.0, 0.0]
+        );
     }
 
     #[test]
@@ -594,7 +731,9 @@ mod tests {
             let (mut qp, mut qm) = (q, q);
             qp[d] += h;
             qm[d] -= h;
-            let fd = (c.fk(&qp).unwrap().translation.vector - c.fk(&qm).unwrap().translation.vector) / (2.0 * h);
+            let fd = (c.fk(&qp).unwrap().translation.vector
+                - c.fk(&qm).unwrap().translation.vector)
+                / (2.0 * h);
             for r in 0..3 {
                 assert!((jac[r * 4 + d] - fd[r]).abs() < 1e-8);
             }
@@ -606,9 +745,17 @@ mod tests {
         let c = hoap3();
         let goal_q = [0.6, -0.5, 0.3, -1.0];
         let target = c.fk(&goal_q).unwrap().translation.vector;
-        let sol = c.ik(&[target.x, target.y, target.z], &[0.0, -0.2, 0.0, -0.3], &IkOptions::default()).unwrap();
+        let sol = c
+            .ik(
+                &[target.x, target.y, target.z],
+                &[0.0, -0.2, 0.0, -0.3],
+                &IkOptions::default(),
+            )
+            .unwrap();
         assert!(sol.reached && sol.residual < 1e-4, "{sol:?}");
-        let far = c.ik(&[1.0, 0.0, 0.0], &[0.0; 4], &IkOptions::default()).unwrap();
+        let far = c
+            .ik(&[1.0, 0.0, 0.0], &[0.0; 4], &IkOptions::default())
+            .unwrap();
         assert!(!far.reached && far.residual > 0.5);
     }
 
@@ -617,13 +764,21 @@ mod tests {
         let c = hoap3();
         let target = c.fk(&[1.2, -0.5, 0.4, -1.2]).unwrap().translation.vector;
         let t = [target.x, target.y, target.z];
-        let opts = IkOptions { max_iterations: 2000, ..IkOptions::default() };
+        let opts = IkOptions {
+            max_iterations: 2000,
+            ..IkOptions::default()
+        };
         let rest_a = [1.4, -0.2, 0.6, -1.0];
         let rest_b = [1.0, -0.9, -0.2, -1.4];
-        let a = c.ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_a, 0.2, &opts).unwrap();
-        let b = c.ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_b, 0.2, &opts).unwrap();
+        let a = c
+            .ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_a, 0.2, &opts)
+            .unwrap();
+        let b = c
+            .ik_posture(&t, &[1.2, -0.5, 0.4, -1.2], &rest_b, 0.2, &opts)
+            .unwrap();
         assert!(a.reached && b.reached, "{a:?} {b:?}");
-        let dist = |q: &[f64], r: &[f64]| q.iter().zip(r).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
+        let dist =
+            |q: &[f64], r: &[f64]| q.iter().zip(r).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
         // each lands nearer its own rest posture than the other's solution does
         assert!(dist(&a.q, &rest_a) < dist(&b.q, &rest_a));
         assert!(dist(&b.q, &rest_b) < dist(&a.q, &rest_b));
@@ -636,10 +791,14 @@ mod tests {
             tip_link: Some("nope".into()),
             ..ChainSpec::default()
         };
-        assert!(matches!(Chain::from_urdf_str(HOAP3_URDF, &spec), Err(Error::Urdf(m)) if m.contains("nope")));
+        assert!(
+            matches!(Chain::from_urdf_str(HOAP3_URDF, &spec), Err(Error::Urdf(m)) if m.contains("nope"))
+        );
         let no_limit = r#"<robot name="r"><link name="a"/><link name="b"/>
             <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#;
-        assert!(matches!(Chain::from_urdf_str(no_limit, &ChainSpec::default()), Err(Error::Urdf(m)) if m.contains("limits")));
+        assert!(
+            matches!(Chain::from_urdf_str(no_limit, &ChainSpec::default()), Err(Error::Urdf(m)) if m.contains("limits"))
+        );
         assert!(hoap3().fk(&[0.0; 3]).is_err());
         assert!(hoap3().fk(&[0.0, f64::NAN, 0.0, 0.0]).is_err());
     }

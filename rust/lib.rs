@@ -10,9 +10,9 @@
 pub mod batch;
 pub mod collision;
 pub mod ds;
+pub mod error;
 pub mod kinematics;
 pub mod nac;
-pub mod error;
 
 #[cfg(feature = "python")]
 mod python;

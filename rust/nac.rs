@@ -21,7 +21,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::collision::{Arm, ArmInScene, Scene};
-use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Unobstructed, Workspace};
+use crate::ds::{
+    euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Unobstructed, Workspace,
+};
 use crate::error::{check_vector, invalid, Error};
 
 /// How exploration noise is drawn (SPEC 4, step 1).
@@ -137,16 +139,27 @@ impl NacConfig {
         positive("epsilon", self.epsilon)?;
         positive("d", self.d)?;
         positive("conv_epsilon", self.conv_epsilon)?;
-        for (name, v) in [("sigma_scale", self.sigma_scale), ("alpha_learn", self.alpha_learn), ("epsilon", self.epsilon), ("d", self.d)] {
+        for (name, v) in [
+            ("sigma_scale", self.sigma_scale),
+            ("alpha_learn", self.alpha_learn),
+            ("epsilon", self.epsilon),
+            ("d", self.d),
+        ] {
             if !v.is_finite() {
                 return Err(invalid(format!("{name} must be finite, got {v}")));
             }
         }
         if !(self.beta_f > 0.0 && self.beta_f <= 1.0) {
-            return Err(invalid(format!("beta_f must lie in (0, 1], got {}", self.beta_f)));
+            return Err(invalid(format!(
+                "beta_f must lie in (0, 1], got {}",
+                self.beta_f
+            )));
         }
         if !(self.gamma_d > 0.0 && self.gamma_d <= 1.0) {
-            return Err(invalid(format!("gamma_d must lie in (0, 1], got {}", self.gamma_d)));
+            return Err(invalid(format!(
+                "gamma_d must lie in (0, 1], got {}",
+                self.gamma_d
+            )));
         }
         if self.window == 0 {
             return Err(invalid("window (h) must be at least 1"));
@@ -178,7 +191,9 @@ impl Reward {
             Reward::Forbidden { c1, c2, c3 } => &[*c1, *c2, *c3],
         };
         if cs.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
-            return Err(invalid(format!("reward weights must be non-negative and finite, got {cs:?}")));
+            return Err(invalid(format!(
+                "reward weights must be non-negative and finite, got {cs:?}"
+            )));
         }
         Ok(())
     }
@@ -207,20 +222,32 @@ impl ModulationBasis {
     pub fn validate(&self) -> Result<(), Error> {
         let (n, k, s) = (self.n, self.k, self.s);
         if n < 2 || k == 0 || s == 0 {
-            return Err(invalid(format!("modulation basis needs N >= 2, K >= 1, s >= 1, got N={n}, K={k}, s={s}")));
+            return Err(invalid(format!(
+                "modulation basis needs N >= 2, K >= 1, s >= 1, got N={n}, K={k}, s={s}"
+            )));
         }
         for (name, v, len, shape) in [
             ("h", &self.h, n * k, format!("({n}, {k})")),
             ("c", &self.c, n * k * s, format!("({n}, {k}, {s})")),
             ("sigma", &self.sigma, n * s * s, format!("({n}, {s}, {s})")),
             ("mu", &self.mu, k * s, format!("({k}, {s})")),
-            ("component_cov", &self.component_cov, k * s * s, format!("({k}, {s}, {s})")),
+            (
+                "component_cov",
+                &self.component_cov,
+                k * s * s,
+                format!("({k}, {s}, {s})"),
+            ),
         ] {
             if v.len() != len {
-                return Err(invalid(format!("basis table {name} must have shape {shape}, got {} values", v.len())));
+                return Err(invalid(format!(
+                    "basis table {name} must have shape {shape}, got {} values",
+                    v.len()
+                )));
             }
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                return Err(invalid(format!("basis table {name} has a non-finite value at flat index {i}")));
+                return Err(invalid(format!(
+                    "basis table {name} has a non-finite value at flat index {i}"
+                )));
             }
         }
         Ok(())
@@ -262,7 +289,10 @@ impl Task {
         self.reward.validate()?;
         let s = self.ds.dof();
         if self.basis.s != s {
-            return Err(invalid(format!("basis has {} joints but the dynamical system {s}", self.basis.s)));
+            return Err(invalid(format!(
+                "basis has {} joints but the dynamical system {s}",
+                self.basis.s
+            )));
         }
         if self.basis.n != self.ds.n_samples() {
             return Err(invalid(format!(
@@ -273,20 +303,28 @@ impl Task {
         }
         if let Some(arm) = &self.arm {
             if arm.dof() != s {
-                return Err(invalid(format!("robot has {} joints but the dynamical system {s}", arm.dof())));
+                return Err(invalid(format!(
+                    "robot has {} joints but the dynamical system {s}",
+                    arm.dof()
+                )));
             }
         } else if self.scene.n_obstacles() + self.scene.n_forbidden() > 0 {
-            return Err(invalid("a scene with obstacles or forbidden volumes needs a robot"));
+            return Err(invalid(
+                "a scene with obstacles or forbidden volumes needs a robot",
+            ));
         }
         if self.reward.uses_forbidden() && self.arm.is_none() {
             return Err(invalid("the forbidden-volume reward needs a robot"));
         }
         check_vector("start", &self.start, s)?;
         check_vector("goal", &self.goal, s)?;
-        self.ds.check_inputs(&self.start, &self.goal, &vec![0.0; self.ds.n_samples() * s])?;
+        self.ds
+            .check_inputs(&self.start, &self.goal, &vec![0.0; self.ds.n_samples() * s])?;
         if let Some(arm) = &self.arm {
             if arm.in_collision(&self.start, &self.scene)? {
-                return Err(invalid("the start configuration is in collision with the scene"));
+                return Err(invalid(
+                    "the start configuration is in collision with the scene",
+                ));
             }
         }
         Ok(())
@@ -621,9 +659,25 @@ impl<'a> Learner<'a> {
 
     fn rollout(&mut self, mode: Mode, command_is_noisy: bool, into_test: bool) {
         let t = self.task;
-        let u = if command_is_noisy { &self.r_cmd } else { &self.m };
-        let traj = if into_test { &mut self.test_traj } else { &mut self.traj };
-        t.ds.rollout_into(&t.start, &t.goal, u, mode, &mut self.blocker, &mut self.ws, traj);
+        let u = if command_is_noisy {
+            &self.r_cmd
+        } else {
+            &self.m
+        };
+        let traj = if into_test {
+            &mut self.test_traj
+        } else {
+            &mut self.traj
+        };
+        t.ds.rollout_into(
+            &t.start,
+            &t.goal,
+            u,
+            mode,
+            &mut self.blocker,
+            &mut self.ws,
+            traj,
+        );
     }
 
     /// Reward of the command (noisy or not) whose rollout is in `self.traj`
@@ -656,7 +710,9 @@ impl<'a> Learner<'a> {
         };
         self.rollout(mode, false, true);
         let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.d;
-        close && (!self.task.reward.uses_forbidden() || self.blocker.forbidden_states(&self.test_traj) == 0)
+        close
+            && (!self.task.reward.uses_forbidden()
+                || self.blocker.forbidden_states(&self.test_traj) == 0)
     }
 
     /// The noise-free reward of the current means: the modulation-only
@@ -729,7 +785,8 @@ impl<'a> Learner<'a> {
                     cr.phi[0] = 1.0;
                     for a in 0..cr.count {
                         let j = cr.first + a;
-                        cr.phi[1 + a * s..1 + (a + 1) * s].copy_from_slice(&self.score[j * s..(j + 1) * s]);
+                        cr.phi[1 + a * s..1 + (a + 1) * s]
+                            .copy_from_slice(&self.score[j * s..(j + 1) * s]);
                     }
                 }
                 Exploration::Step => {
@@ -773,7 +830,9 @@ impl<'a> Learner<'a> {
                             }
                         }
                         if wfw > 0.0 && wfw.is_finite() {
-                            cfg.alpha_learn / (1.0 + cr.updates as f64 / cfg.step_decay) / wfw.sqrt()
+                            cfg.alpha_learn
+                                / (1.0 + cr.updates as f64 / cfg.step_decay)
+                                / wfw.sqrt()
                         } else {
                             0.0
                         }
@@ -803,20 +862,37 @@ impl<'a> Learner<'a> {
     /// One noisy trial from given standard normals (K*s for episode, N*s for
     /// step exploration) with the demonstrated means: the noisy command, its
     /// reward and each critic's basis vector. For checking against a reference.
-    pub fn probe_trial(&mut self, normals: &[f64]) -> Result<(Vec<f64>, f64, Vec<Vec<f64>>), Error> {
+    pub fn probe_trial(
+        &mut self,
+        normals: &[f64],
+    ) -> Result<(Vec<f64>, f64, Vec<Vec<f64>>), Error> {
         if normals.len() != self.eps.len() {
-            return Err(invalid(format!("normals must have {} values, got {}", self.eps.len(), normals.len())));
+            return Err(invalid(format!(
+                "normals must have {} values, got {}",
+                self.eps.len(),
+                normals.len()
+            )));
         }
         let mut it = normals.iter();
         self.explore_with(|| *it.next().unwrap_or(&0.0));
         self.rollout(Mode::Modulation, true, false);
         let r = self.reward(true, false);
         self.basis_vectors();
-        Ok((self.r_cmd.clone(), r, self.critics.iter().map(|c| c.phi.clone()).collect()))
+        Ok((
+            self.r_cmd.clone(),
+            r,
+            self.critics.iter().map(|c| c.phi.clone()).collect(),
+        ))
     }
 
     /// Learn until success, `max_trials`, reward convergence (if chosen) or a cancel request.
-    pub fn run(mut self, seed: u64, learner: u64, progress: &AtomicU64, cancel: &AtomicBool) -> LearnerResult {
+    pub fn run(
+        mut self,
+        seed: u64,
+        learner: u64,
+        progress: &AtomicU64,
+        cancel: &AtomicBool,
+    ) -> LearnerResult {
         let clock = Instant::now();
         let cfg = self.cfg;
         let mut rewards = Vec::with_capacity(cfg.max_trials.min(100_000));
@@ -862,7 +938,15 @@ impl<'a> Learner<'a> {
                 }
             }
         }
-        self.finish(success, trials, updates, rewards, evaluations, clock, cancelled)
+        self.finish(
+            success,
+            trials,
+            updates,
+            rewards,
+            evaluations,
+            clock,
+            cancelled,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -884,7 +968,9 @@ impl<'a> Learner<'a> {
         let hands = |blocker: &mut Blocker, traj: &Trajectory| -> Vec<f64> {
             match blocker {
                 Blocker::Free(_) => Vec::new(),
-                Blocker::Arm(a) => (0..traj.len()).flat_map(|n| a.hand(traj.position(n)).as_slice().to_vec()).collect(),
+                Blocker::Arm(a) => (0..traj.len())
+                    .flat_map(|n| a.hand(traj.position(n)).as_slice().to_vec())
+                    .collect(),
             }
         };
         let ds_hand = hands(&mut self.blocker, &ds_trajectory);
@@ -917,12 +1003,23 @@ fn converged(evaluations: &[(usize, f64)], window: usize, epsilon: f64) -> bool 
         return false;
     }
     let last = evaluations[n - 1].1;
-    let mean: f64 = evaluations[n - 1 - window..n - 1].iter().map(|(_, r)| (last - r).abs()).sum::<f64>() / window as f64;
+    let mean: f64 = evaluations[n - 1 - window..n - 1]
+        .iter()
+        .map(|(_, r)| (last - r).abs())
+        .sum::<f64>()
+        / window as f64;
     mean < epsilon
 }
 
 /// Runs one learner (index `learner` of its batch) to the end.
-pub fn learn(task: &Task, cfg: &NacConfig, seed: u64, learner: u64, progress: &AtomicU64, cancel: &AtomicBool) -> Result<LearnerResult, Error> {
+pub fn learn(
+    task: &Task,
+    cfg: &NacConfig,
+    seed: u64,
+    learner: u64,
+    progress: &AtomicU64,
+    cancel: &AtomicBool,
+) -> Result<LearnerResult, Error> {
     Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel))
 }
 
@@ -935,13 +1032,21 @@ mod tests {
     fn cholesky_solve_matches_known_solution() {
         let a = [4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
         let x_true = [1.0, -2.0, 0.5];
-        let b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a[i * 3 + j] * x_true[j]).sum()).collect();
+        let b: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| a[i * 3 + j] * x_true[j]).sum())
+            .collect();
         let (mut l, mut x) = ([0.0; 9], [0.0; 3]);
         assert!(cholesky_solve(&a, &b, 3, &mut l, &mut x));
         for i in 0..3 {
             assert!((x[i] - x_true[i]).abs() < 1e-12);
         }
-        assert!(!cholesky_solve(&[1.0, 2.0, 2.0, 1.0], &[1.0, 1.0], 2, &mut l[..4], &mut x[..2]));
+        assert!(!cholesky_solve(
+            &[1.0, 2.0, 2.0, 1.0],
+            &[1.0, 1.0],
+            2,
+            &mut l[..4],
+            &mut x[..2]
+        ));
     }
 
     /// Linear-Gaussian episodic toy: action a = theta + eps, eps ~ N(0, S),
@@ -952,26 +1057,42 @@ mod tests {
         let s = 2;
         let sc = [[0.09, 0.02], [0.02, 0.04]];
         let l = cholesky_factor(&[sc[0][0], sc[0][1], sc[1][0], sc[1][1]], 2, "S").unwrap();
-        let sinv = DMatrix::from_row_slice(2, 2, &[sc[0][0], sc[0][1], sc[1][0], sc[1][1]]).try_inverse().unwrap();
+        let sinv = DMatrix::from_row_slice(2, 2, &[sc[0][0], sc[0][1], sc[1][0], sc[1][1]])
+            .try_inverse()
+            .unwrap();
         let q = [[2.0, 0.5], [0.5, 1.0]];
         let (theta, target) = ([0.4, -0.3], [0.0, 0.2]);
         let mut cr = CriticState::new(0, 1, s, 5, vec![0.0; 4]);
         let mut scratch = vec![0.0; 9];
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..200_000 {
-            let z = [rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal)];
+            let z = [
+                rng.sample::<f64, _>(StandardNormal),
+                rng.sample::<f64, _>(StandardNormal),
+            ];
             let eps = [l[(0, 0)] * z[0], l[(1, 0)] * z[0] + l[(1, 1)] * z[1]];
             let d = [theta[0] + eps[0] - target[0], theta[1] + eps[1] - target[1]];
-            let r = -(d[0] * (q[0][0] * d[0] + q[0][1] * d[1]) + d[1] * (q[1][0] * d[0] + q[1][1] * d[1]));
+            let r = -(d[0] * (q[0][0] * d[0] + q[0][1] * d[1])
+                + d[1] * (q[1][0] * d[0] + q[1][1] * d[1]));
             let score = &sinv * nalgebra::Vector2::new(eps[0], eps[1]);
             cr.phi.copy_from_slice(&[1.0, score[0], score[1]]);
             assert!(cr.observe(r, &mut scratch));
         }
         let dtheta = [theta[0] - target[0], theta[1] - target[1]];
-        let grad = [-2.0 * (q[0][0] * dtheta[0] + q[0][1] * dtheta[1]), -2.0 * (q[1][0] * dtheta[0] + q[1][1] * dtheta[1])];
-        let natural = [sc[0][0] * grad[0] + sc[0][1] * grad[1], sc[1][0] * grad[0] + sc[1][1] * grad[1]];
+        let grad = [
+            -2.0 * (q[0][0] * dtheta[0] + q[0][1] * dtheta[1]),
+            -2.0 * (q[1][0] * dtheta[0] + q[1][1] * dtheta[1]),
+        ];
+        let natural = [
+            sc[0][0] * grad[0] + sc[0][1] * grad[1],
+            sc[1][0] * grad[0] + sc[1][1] * grad[1],
+        ];
         for i in 0..2 {
-            assert!((cr.vw[1 + i] - natural[i]).abs() < 0.01, "w {:?} vs natural gradient {natural:?}", &cr.vw[1..]);
+            assert!(
+                (cr.vw[1 + i] - natural[i]).abs() < 0.01,
+                "w {:?} vs natural gradient {natural:?}",
+                &cr.vw[1..]
+            );
         }
     }
 
@@ -985,8 +1106,16 @@ mod tests {
     /// A 2-joint point "arm" in free space whose demonstrated modulation
     /// overshoots: RL alone must learn to land within d.
     fn toy_task() -> Task {
-        let params = DsParams { duration: 1.0, ..DsParams::default() };
-        let ds = DynamicalSystem::new(params, JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(), Contact::Slide).unwrap();
+        let params = DsParams {
+            duration: 1.0,
+            ..DsParams::default()
+        };
+        let ds = DynamicalSystem::new(
+            params,
+            JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(),
+            Contact::Slide,
+        )
+        .unwrap();
         let n = ds.n_samples();
         let k = 2;
         let mut h = vec![0.0; n * k];
@@ -1019,10 +1148,17 @@ mod tests {
     #[test]
     fn rl_alone_learns_to_land_on_the_goal() {
         let task = toy_task();
-        let cfg = NacConfig { mode: LearnMode::Rl, ..NacConfig::default() };
+        let cfg = NacConfig {
+            mode: LearnMode::Rl,
+            ..NacConfig::default()
+        };
         let (p, c) = (AtomicU64::new(0), AtomicBool::new(false));
         let res = learn(&task, &cfg, 7, 0, &p, &c).unwrap();
-        assert!(res.success, "trials {} dist {}", res.trials, res.modulation_distance);
+        assert!(
+            res.success,
+            "trials {} dist {}",
+            res.trials, res.modulation_distance
+        );
         assert!(res.modulation_distance < cfg.d);
         assert_eq!(res.rewards.len(), res.trials);
         assert_eq!(p.load(Ordering::Relaxed) as usize, res.trials);
@@ -1036,8 +1172,19 @@ mod tests {
     fn success_at_once_means_one_trial_and_no_update() {
         let mut task = toy_task();
         task.goal = vec![1.0, 0.5]; // where the constant modulation (1, 0.5) rad/s ends after 1 s
-        let cfg = NacConfig { mode: LearnMode::Rl, ..NacConfig::default() };
-        let res = learn(&task, &cfg, 1, 0, &AtomicU64::new(0), &AtomicBool::new(false)).unwrap();
+        let cfg = NacConfig {
+            mode: LearnMode::Rl,
+            ..NacConfig::default()
+        };
+        let res = learn(
+            &task,
+            &cfg,
+            1,
+            0,
+            &AtomicU64::new(0),
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         assert!(res.success && res.trials == 1 && res.updates == 0);
     }
 
@@ -1045,10 +1192,22 @@ mod tests {
     fn bad_configs_and_tasks_are_errors() {
         let task = toy_task();
         for cfg in [
-            NacConfig { alpha_learn: -1.0, ..NacConfig::default() },
-            NacConfig { window: 0, ..NacConfig::default() },
-            NacConfig { sigma_scale: 0.0, ..NacConfig::default() },
-            NacConfig { beta_f: 0.0, ..NacConfig::default() },
+            NacConfig {
+                alpha_learn: -1.0,
+                ..NacConfig::default()
+            },
+            NacConfig {
+                window: 0,
+                ..NacConfig::default()
+            },
+            NacConfig {
+                sigma_scale: 0.0,
+                ..NacConfig::default()
+            },
+            NacConfig {
+                beta_f: 0.0,
+                ..NacConfig::default()
+            },
         ] {
             assert!(Learner::new(&task, &cfg).is_err());
         }

@@ -10,20 +10,31 @@ use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::batch::{Batch, Job};
-use crate::nac::{self, Critic, Exploration, LearnMode, Learner, LearnerResult, ModulationBasis, NacConfig, Reward, Stop, StepRule, Task};
+use crate::nac::{
+    self, Critic, Exploration, LearnMode, Learner, LearnerResult, ModulationBasis, NacConfig,
+    Reward, StepRule, Stop, Task,
+};
 
 use crate::collision::{Arm, Body, Scene};
 use crate::ds::{self, Contact, DsParams, DynamicalSystem, JointLimits, Mode, Unobstructed};
 use crate::kinematics::{Chain, ChainSpec, IkOptions, Primitive, HOAP3_URDF};
 use crate::Error;
 
-pyo3::create_exception!(_core, URDFError, PyValueError, "A robot description that cannot be read or used.");
+pyo3::create_exception!(
+    _core,
+    URDFError,
+    PyValueError,
+    "A robot description that cannot be read or used."
+);
 
 fn to_py(err: Error) -> PyErr {
     match err {
@@ -62,7 +73,12 @@ fn parse_contact(contact: &str) -> PyResult<Contact> {
     }
 }
 
-fn matrix<'py>(py: Python<'py>, data: Vec<f64>, rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn matrix<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_vec(py, data).reshape([rows, cols])
 }
 
@@ -124,7 +140,11 @@ impl PyDynamicalSystem {
         Bound<'py, PyArray1<bool>>,
     )> {
         let mode = parse_mode(mode)?;
-        let (start, goal, modulation) = (slice("start", &start)?, slice("goal", &goal)?, slice2("modulation", &modulation)?);
+        let (start, goal, modulation) = (
+            slice("start", &start)?,
+            slice("goal", &goal)?,
+            slice2("modulation", &modulation)?,
+        );
         let traj = match (robot, scene) {
             (Some(robot), Some(scene)) => {
                 if robot.arm.dof() != self.inner.dof() {
@@ -135,10 +155,17 @@ impl PyDynamicalSystem {
                     )));
                 }
                 let mut check = robot.arm.checker(&scene.scene);
-                self.inner.rollout(start, goal, modulation, mode, &mut check)
+                self.inner
+                    .rollout(start, goal, modulation, mode, &mut check)
             }
-            (None, Some(_)) => return Err(PyValueError::new_err("a scene needs the robot whose links it tests")),
-            _ => self.inner.rollout(start, goal, modulation, mode, &mut Unobstructed),
+            (None, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "a scene needs the robot whose links it tests",
+                ))
+            }
+            _ => self
+                .inner
+                .rollout(start, goal, modulation, mode, &mut Unobstructed),
         }
         .map_err(to_py)?;
         let (n, s) = (traj.len(), traj.dof);
@@ -148,13 +175,93 @@ impl PyDynamicalSystem {
             PyArray1::from_vec(py, traj.blocked),
         ))
     }
+
+    /// Many rollouts with the GIL released: starts (M, s), goals (M, s) or
+    /// (s,), modulations (M, N, s) or (N, s); returns positions (M, N, s)
+    /// and blocked (M, N-1).
+    #[pyo3(signature = (starts, goals, modulations, mode = "ds", robot = None, scene = None))]
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    fn rollout_many<'py>(
+        &self,
+        py: Python<'py>,
+        starts: PyReadonlyArray2<'py, f64>,
+        goals: PyReadonlyArrayDyn<'py, f64>,
+        modulations: PyReadonlyArrayDyn<'py, f64>,
+        mode: &str,
+        robot: Option<&PyRobot>,
+        scene: Option<&PyScene>,
+    ) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray2<bool>>)> {
+        let mode = parse_mode(mode)?;
+        let (s, n) = (self.inner.dof(), self.inner.n_samples());
+        let m = starts.shape()[0];
+        let starts = slice2("starts", &starts)?.to_vec();
+        let goals = goals
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("goals must be C-contiguous float64"))?
+            .to_vec();
+        let mods = modulations
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("modulations must be C-contiguous float64"))?
+            .to_vec();
+        let mut positions = vec![0.0; m * n * s];
+        let mut blocked = vec![false; m * (n - 1)];
+        let ds = &self.inner;
+        let result = match (robot, scene) {
+            (Some(robot), Some(scene)) => {
+                if robot.arm.dof() != s {
+                    return Err(PyValueError::new_err(format!(
+                        "robot has {} joints but the dynamical system {s}",
+                        robot.arm.dof()
+                    )));
+                }
+                let (arm, sc) = (robot.arm.clone(), scene.scene.clone());
+                py.detach(|| {
+                    let mut check = arm.checker(&sc);
+                    ds.rollout_many(
+                        &starts,
+                        &goals,
+                        &mods,
+                        mode,
+                        &mut check,
+                        &mut positions,
+                        &mut blocked,
+                    )
+                })
+            }
+            (None, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "a scene needs the robot whose links it tests",
+                ))
+            }
+            _ => py.detach(|| {
+                ds.rollout_many(
+                    &starts,
+                    &goals,
+                    &mods,
+                    mode,
+                    &mut Unobstructed,
+                    &mut positions,
+                    &mut blocked,
+                )
+            }),
+        };
+        result.map_err(to_py)?;
+        Ok((
+            PyArray1::from_vec(py, positions).reshape([m, n, s])?,
+            PyArray1::from_vec(py, blocked).reshape([m, n - 1])?,
+        ))
+    }
 }
 
 fn homogeneous(iso: &Isometry3<f64>) -> Vec<f64> {
     iso.to_homogeneous().transpose().as_slice().to_vec()
 }
 
-fn rows<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>, cols: usize) -> PyResult<(usize, &'a [f64])> {
+fn rows<'a>(
+    name: &str,
+    a: &'a PyReadonlyArray2<'_, f64>,
+    cols: usize,
+) -> PyResult<(usize, &'a [f64])> {
     let shape = a.shape();
     if shape[1] != cols {
         return Err(PyValueError::new_err(format!(
@@ -172,7 +279,13 @@ struct PyRobot {
 }
 
 impl PyRobot {
-    fn build(text: &str, base_link: Option<String>, tip_link: Option<String>, tip_offset: [f64; 3], ignore_meshes: bool) -> PyResult<Self> {
+    fn build(
+        text: &str,
+        base_link: Option<String>,
+        tip_link: Option<String>,
+        tip_offset: [f64; 3],
+        ignore_meshes: bool,
+    ) -> PyResult<Self> {
         let spec = ChainSpec {
             base_link,
             tip_link,
@@ -196,7 +309,13 @@ impl PyRobot {
 impl PyRobot {
     #[staticmethod]
     #[pyo3(signature = (text, base_link = None, tip_link = None, tip_offset = [0.0, 0.0, 0.0], ignore_meshes = false))]
-    fn from_urdf_string(text: &str, base_link: Option<String>, tip_link: Option<String>, tip_offset: [f64; 3], ignore_meshes: bool) -> PyResult<Self> {
+    fn from_urdf_string(
+        text: &str,
+        base_link: Option<String>,
+        tip_link: Option<String>,
+        tip_offset: [f64; 3],
+        ignore_meshes: bool,
+    ) -> PyResult<Self> {
         Self::build(text, base_link, tip_link, tip_offset, ignore_meshes)
     }
 
@@ -222,7 +341,12 @@ impl PyRobot {
 
     #[getter]
     fn link_names(&self) -> Vec<String> {
-        self.arm.chain.links.iter().map(|l| l.name.clone()).collect()
+        self.arm
+            .chain
+            .links
+            .iter()
+            .map(|l| l.name.clone())
+            .collect()
     }
 
     #[getter]
@@ -251,20 +375,32 @@ impl PyRobot {
     }
 
     /// The 4 x 4 pose of the hand frame.
-    fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let pose = self.arm.chain.fk(self.q(&q)?).map_err(to_py)?;
         matrix(py, homogeneous(&pose), 4, 4)
     }
 
     /// 4 x 4 world poses of every link of the chain, base first.
-    fn link_poses<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let poses = self.arm.chain.link_poses(self.q(&q)?).map_err(to_py)?;
         let flat: Vec<f64> = poses.iter().flat_map(homogeneous).collect();
         PyArray1::from_vec(py, flat).reshape([poses.len(), 4, 4])
     }
 
     /// Hand points of many configurations, (M, dof) -> (M, 3).
-    fn hand_positions<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn hand_positions<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (m, data) = rows("q", &qs, self.arm.dof())?;
         let chain = &self.arm.chain;
         let mut poses = vec![Isometry3::identity(); chain.links.len()];
@@ -278,7 +414,11 @@ impl PyRobot {
     }
 
     /// The 3 x dof position Jacobian of the hand point.
-    fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let jac = self.arm.chain.jacobian(self.q(&q)?).map_err(to_py)?;
         matrix(py, jac, 3, self.arm.dof())
     }
@@ -296,7 +436,9 @@ impl PyRobot {
         restarts: usize,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, f64, usize)> {
         if !(tolerance > 0.0 && damping >= 0.0) {
-            return Err(PyValueError::new_err("tolerance must be positive and damping non-negative"));
+            return Err(PyValueError::new_err(
+                "tolerance must be positive and damping non-negative",
+            ));
         }
         let opts = IkOptions {
             tolerance,
@@ -304,8 +446,17 @@ impl PyRobot {
             damping,
             restarts,
         };
-        let sol = self.arm.chain.ik(&target, self.q(&q0)?, &opts).map_err(to_py)?;
-        Ok((PyArray1::from_vec(py, sol.q), sol.reached, sol.residual, sol.iterations))
+        let sol = self
+            .arm
+            .chain
+            .ik(&target, self.q(&q0)?, &opts)
+            .map_err(to_py)?;
+        Ok((
+            PyArray1::from_vec(py, sol.q),
+            sol.reached,
+            sol.residual,
+            sol.iterations,
+        ))
     }
 
     /// IK resolving redundancy toward `rest`: (q, reached, residual, iterations).
@@ -323,7 +474,9 @@ impl PyRobot {
         damping: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, f64, usize)> {
         if !(tolerance > 0.0 && damping >= 0.0) {
-            return Err(PyValueError::new_err("tolerance must be positive and damping non-negative"));
+            return Err(PyValueError::new_err(
+                "tolerance must be positive and damping non-negative",
+            ));
         }
         let opts = IkOptions {
             tolerance,
@@ -331,33 +484,70 @@ impl PyRobot {
             damping,
             restarts: 0,
         };
-        let sol = self.arm.chain.ik_posture(&target, self.q(&q0)?, slice("rest", &rest)?, gain, &opts).map_err(to_py)?;
-        Ok((PyArray1::from_vec(py, sol.q), sol.reached, sol.residual, sol.iterations))
+        let sol = self
+            .arm
+            .chain
+            .ik_posture(&target, self.q(&q0)?, slice("rest", &rest)?, gain, &opts)
+            .map_err(to_py)?;
+        Ok((
+            PyArray1::from_vec(py, sol.q),
+            sol.reached,
+            sol.residual,
+            sol.iterations,
+        ))
     }
 
     /// Whether each configuration (M, dof) touches an obstacle of the scene.
-    fn in_collision<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, scene: &PyScene) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn in_collision<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<bool>, Error> = data.chunks(self.arm.dof()).map(|q| self.arm.in_collision(q, &scene.scene)).collect();
+        let out: Result<Vec<bool>, Error> = data
+            .chunks(self.arm.dof())
+            .map(|q| self.arm.in_collision(q, &scene.scene))
+            .collect();
         Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
     }
 
     /// Smallest link-obstacle distance of each configuration (M, dof).
-    fn distance<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, scene: &PyScene) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn distance<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<f64>, Error> = data.chunks(self.arm.dof()).map(|q| self.arm.distance(q, &scene.scene)).collect();
+        let out: Result<Vec<f64>, Error> = data
+            .chunks(self.arm.dof())
+            .map(|q| self.arm.distance(q, &scene.scene))
+            .collect();
         Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
     }
 
     /// Whether each configuration's hand point is inside a forbidden volume.
-    fn hand_in_forbidden<'py>(&self, py: Python<'py>, qs: PyReadonlyArray2<'py, f64>, scene: &PyScene) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn hand_in_forbidden<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<bool>, Error> = data.chunks(self.arm.dof()).map(|q| self.arm.hand_in_forbidden(q, &scene.scene)).collect();
+        let out: Result<Vec<bool>, Error> = data
+            .chunks(self.arm.dof())
+            .map(|q| self.arm.hand_in_forbidden(q, &scene.scene))
+            .collect();
         Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
     }
 
     /// (link, obstacle) pairs in contact at one configuration.
-    fn touches(&self, q: PyReadonlyArray1<'_, f64>, scene: &PyScene) -> PyResult<Vec<(String, String)>> {
+    fn touches(
+        &self,
+        q: PyReadonlyArray1<'_, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Vec<(String, String)>> {
         let touches = self.arm.touches(self.q(&q)?, &scene.scene).map_err(to_py)?;
         Ok(touches.into_iter().map(|t| (t.link, t.obstacle)).collect())
     }
@@ -371,7 +561,10 @@ fn body(spec: &BodySpec) -> PyResult<Body> {
         if dims.len() == n {
             Ok(())
         } else {
-            Err(PyValueError::new_err(format!("{kind} {name:?} needs {n} dimensions, got {}", dims.len())))
+            Err(PyValueError::new_err(format!(
+                "{kind} {name:?} needs {n} dimensions, got {}",
+                dims.len()
+            )))
         }
     };
     let shape = match kind.as_str() {
@@ -387,15 +580,26 @@ fn body(spec: &BodySpec) -> PyResult<Body> {
         }
         "cylinder" => {
             need(2)?;
-            Primitive::Cylinder { radius: dims[0], length: dims[1] }
+            Primitive::Cylinder {
+                radius: dims[0],
+                length: dims[1],
+            }
         }
         "capsule" => {
             need(2)?;
-            Primitive::Capsule { radius: dims[0], length: dims[1] }
+            Primitive::Capsule {
+                radius: dims[0],
+                length: dims[1],
+            }
         }
-        other => return Err(PyValueError::new_err(format!("unknown shape kind {other:?}"))),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown shape kind {other:?}"
+            )))
+        }
     };
-    Body::new(name.clone(), shape, *center, *rpy).map_err(|e| PyValueError::new_err(format!("{kind} {name:?}: {e}")))
+    Body::new(name.clone(), shape, *center, *rpy)
+        .map_err(|e| PyValueError::new_err(format!("{kind} {name:?}: {e}")))
 }
 
 /// Obstacles and forbidden volumes: each (name, kind, dims, center, rpy).
@@ -412,7 +616,9 @@ impl PyScene {
         let obs: PyResult<Vec<Body>> = obstacles.iter().map(body).collect();
         let forb: PyResult<Vec<Body>> = forbidden.iter().map(body).collect();
         let scene = Scene::new(&obs?, &forb?).map_err(to_py)?;
-        Ok(Self { scene: Arc::new(scene) })
+        Ok(Self {
+            scene: Arc::new(scene),
+        })
     }
 
     fn in_forbidden(&self, point: [f64; 3]) -> bool {
@@ -421,10 +627,14 @@ impl PyScene {
 }
 
 fn choice<T: Copy>(name: &str, value: &str, options: &[(&str, T)]) -> PyResult<T> {
-    options.iter().find(|(k, _)| *k == value).map(|(_, v)| *v).ok_or_else(|| {
-        let names: Vec<&str> = options.iter().map(|(k, _)| *k).collect();
-        PyValueError::new_err(format!("{name} must be one of {names:?}, got {value:?}"))
-    })
+    options
+        .iter()
+        .find(|(k, _)| *k == value)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<&str> = options.iter().map(|(k, _)| *k).collect();
+            PyValueError::new_err(format!("{name} must be one of {names:?}, got {value:?}"))
+        })
 }
 
 /// Every constant of the learner (SPEC 4); see reachrl.NACConfig.
@@ -457,11 +667,40 @@ impl PyNacConfig {
         conv_epsilon: f64,
     ) -> PyResult<Self> {
         let cfg = NacConfig {
-            exploration: choice("exploration", exploration, &[("episode", Exploration::Episode), ("step", Exploration::Step)])?,
-            step: choice("step", step, &[("fisher", StepRule::Fisher), ("plain", StepRule::Plain)])?,
-            critic: choice("critic", critic, &[("component", Critic::PerComponent), ("joint", Critic::Joint)])?,
-            mode: choice("mode", mode, &[("ds+rl", LearnMode::DsRl), ("rl", LearnMode::Rl)])?,
-            stop: choice("stop", stop, &[("distance", Stop::Distance), ("convergence", Stop::Convergence)])?,
+            exploration: choice(
+                "exploration",
+                exploration,
+                &[
+                    ("episode", Exploration::Episode),
+                    ("step", Exploration::Step),
+                ],
+            )?,
+            step: choice(
+                "step",
+                step,
+                &[("fisher", StepRule::Fisher), ("plain", StepRule::Plain)],
+            )?,
+            critic: choice(
+                "critic",
+                critic,
+                &[
+                    ("component", Critic::PerComponent),
+                    ("joint", Critic::Joint),
+                ],
+            )?,
+            mode: choice(
+                "mode",
+                mode,
+                &[("ds+rl", LearnMode::DsRl), ("rl", LearnMode::Rl)],
+            )?,
+            stop: choice(
+                "stop",
+                stop,
+                &[
+                    ("distance", Stop::Distance),
+                    ("convergence", Stop::Convergence),
+                ],
+            )?,
             sigma_scale,
             alpha_learn,
             step_decay,
@@ -475,15 +714,22 @@ impl PyNacConfig {
             conv_epsilon,
         };
         cfg.validate().map_err(to_py)?;
-        Ok(Self { inner: Arc::new(cfg) })
+        Ok(Self {
+            inner: Arc::new(cfg),
+        })
     }
 }
 
 fn dyn_table(name: &str, a: &PyReadonlyArrayDyn<'_, f64>, shape: &[usize]) -> PyResult<Vec<f64>> {
     if a.shape() != shape {
-        return Err(PyValueError::new_err(format!("{name} must have shape {shape:?}, got {:?}", a.shape())));
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape {shape:?}, got {:?}",
+            a.shape()
+        )));
     }
-    Ok(a.as_slice().map_err(|_| PyValueError::new_err(format!("{name} must be C-contiguous float64")))?.to_vec())
+    Ok(a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be C-contiguous float64")))?
+        .to_vec())
 }
 
 /// A learning problem (see reachrl.Task).
@@ -514,7 +760,9 @@ impl PyTask {
         c3: f64,
     ) -> PyResult<Self> {
         if h.ndim() != 2 || mu.ndim() != 2 {
-            return Err(PyValueError::new_err("h must have shape (N, K) and mu (K, s)"));
+            return Err(PyValueError::new_err(
+                "h must have shape (N, K) and mu (K, s)",
+            ));
         }
         let (n, k) = (h.shape()[0], h.shape()[1]);
         let s = mu.shape()[1];
@@ -531,19 +779,27 @@ impl PyTask {
         let reward = match reward {
             "reach" => Reward::Reach { c1, c2 },
             "forbidden" => Reward::Forbidden { c1, c2, c3 },
-            other => return Err(PyValueError::new_err(format!("reward must be 'reach' or 'forbidden', got {other:?}"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "reward must be 'reach' or 'forbidden', got {other:?}"
+                )))
+            }
         };
         let task = Task {
             ds: ds.inner.clone(),
             arm: robot.map(|r| r.arm.clone()),
-            scene: scene.map(|s| s.scene.clone()).unwrap_or_else(|| Arc::new(Scene::empty())),
+            scene: scene
+                .map(|s| s.scene.clone())
+                .unwrap_or_else(|| Arc::new(Scene::empty())),
             basis: Arc::new(basis),
             start,
             goal,
             reward,
         };
         task.validate().map_err(to_py)?;
-        Ok(Self { inner: Arc::new(task) })
+        Ok(Self {
+            inner: Arc::new(task),
+        })
     }
 
     /// One noisy trial from given standard normals: (command, reward, basis vectors).
@@ -553,15 +809,31 @@ impl PyTask {
         py: Python<'py>,
         config: &PyNacConfig,
         normals: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, Vec<Bound<'py, PyArray1<f64>>>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        f64,
+        Vec<Bound<'py, PyArray1<f64>>>,
+    )> {
         let mut learner = Learner::new(&self.inner, &config.inner).map_err(to_py)?;
-        let (cmd, r, phis) = learner.probe_trial(slice("normals", &normals)?).map_err(to_py)?;
+        let (cmd, r, phis) = learner
+            .probe_trial(slice("normals", &normals)?)
+            .map_err(to_py)?;
         let (n, s) = (self.inner.basis.n, self.inner.basis.s);
-        Ok((matrix(py, cmd, n, s)?, r, phis.into_iter().map(|p| PyArray1::from_vec(py, p)).collect()))
+        Ok((
+            matrix(py, cmd, n, s)?,
+            r,
+            phis.into_iter()
+                .map(|p| PyArray1::from_vec(py, p))
+                .collect(),
+        ))
     }
 }
 
-fn result_dict<'py>(py: Python<'py>, r: LearnerResult, basis: &ModulationBasis) -> PyResult<Bound<'py, PyDict>> {
+fn result_dict<'py>(
+    py: Python<'py>,
+    r: LearnerResult,
+    basis: &ModulationBasis,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (n, s) = (r.ds_trajectory.len(), r.ds_trajectory.dof);
     d.set_item("success", r.success)?;
@@ -573,10 +845,25 @@ fn result_dict<'py>(py: Python<'py>, r: LearnerResult, basis: &ModulationBasis) 
     d.set_item("evaluation_rewards", PyArray1::from_vec(py, eval_rewards))?;
     d.set_item("means", matrix(py, r.means, basis.k, basis.s)?)?;
     d.set_item("ds_positions", matrix(py, r.ds_trajectory.positions, n, s)?)?;
-    d.set_item("ds_blocked", PyArray1::from_vec(py, r.ds_trajectory.blocked))?;
-    d.set_item("modulation_positions", matrix(py, r.modulation_trajectory.positions, n, s)?)?;
-    d.set_item("modulation_blocked", PyArray1::from_vec(py, r.modulation_trajectory.blocked))?;
-    let hand = |v: Vec<f64>| if v.is_empty() { Ok(None) } else { matrix(py, v, n, 3).map(Some) };
+    d.set_item(
+        "ds_blocked",
+        PyArray1::from_vec(py, r.ds_trajectory.blocked),
+    )?;
+    d.set_item(
+        "modulation_positions",
+        matrix(py, r.modulation_trajectory.positions, n, s)?,
+    )?;
+    d.set_item(
+        "modulation_blocked",
+        PyArray1::from_vec(py, r.modulation_trajectory.blocked),
+    )?;
+    let hand = |v: Vec<f64>| {
+        if v.is_empty() {
+            Ok(None)
+        } else {
+            matrix(py, v, n, 3).map(Some)
+        }
+    };
     d.set_item("ds_hand", hand(r.ds_hand)?)?;
     d.set_item("modulation_hand", hand(r.modulation_hand)?)?;
     d.set_item("ds_distance", r.ds_distance)?;
@@ -588,10 +875,25 @@ fn result_dict<'py>(py: Python<'py>, r: LearnerResult, basis: &ModulationBasis) 
 /// Runs one learner with the GIL released; returns a dict of its result.
 #[pyfunction]
 #[pyo3(signature = (task, config, seed, learner = 0))]
-fn learn<'py>(py: Python<'py>, task: &PyTask, config: &PyNacConfig, seed: u64, learner: u64) -> PyResult<Bound<'py, PyDict>> {
+fn learn<'py>(
+    py: Python<'py>,
+    task: &PyTask,
+    config: &PyNacConfig,
+    seed: u64,
+    learner: u64,
+) -> PyResult<Bound<'py, PyDict>> {
     let (t, c) = (task.inner.clone(), config.inner.clone());
     let result = py
-        .detach(move || nac::learn(&t, &c, seed, learner, &AtomicU64::new(0), &AtomicBool::new(false)))
+        .detach(move || {
+            nac::learn(
+                &t,
+                &c,
+                seed,
+                learner,
+                &AtomicU64::new(0),
+                &AtomicBool::new(false),
+            )
+        })
         .map_err(to_py)?;
     result_dict(py, result, &task.inner.basis)
 }
@@ -607,7 +909,13 @@ struct PyBatchRun {
 impl PyBatchRun {
     #[new]
     #[pyo3(signature = (tasks, configs, seeds, learners, threads = None))]
-    fn new(tasks: Vec<PyRef<'_, PyTask>>, configs: Vec<PyRef<'_, PyNacConfig>>, seeds: Vec<u64>, learners: Vec<u64>, threads: Option<usize>) -> PyResult<Self> {
+    fn new(
+        tasks: Vec<PyRef<'_, PyTask>>,
+        configs: Vec<PyRef<'_, PyNacConfig>>,
+        seeds: Vec<u64>,
+        learners: Vec<u64>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
         let n = tasks.len();
         if configs.len() != n || seeds.len() != n || learners.len() != n {
             return Err(PyValueError::new_err(format!(
@@ -652,7 +960,10 @@ impl PyBatchRun {
     }
 
     fn is_done(&self) -> bool {
-        self.handle.lock().map(|h| h.as_ref().is_none_or(|h| h.is_finished())).unwrap_or(true)
+        self.handle
+            .lock()
+            .map(|h| h.as_ref().is_none_or(|h| h.is_finished()))
+            .unwrap_or(true)
     }
 
     /// Waits up to `timeout` seconds (GIL released); true when the batch has finished.
@@ -686,7 +997,11 @@ impl PyBatchRun {
     /// Waits for the workers to end and returns the results not taken yet,
     /// as (index, result) pairs.
     fn join<'py>(&self, py: Python<'py>) -> PyResult<Vec<(usize, Bound<'py, PyDict>)>> {
-        let handle = self.handle.lock().map_err(|_| PyValueError::new_err("batch state poisoned"))?.take();
+        let handle = self
+            .handle
+            .lock()
+            .map_err(|_| PyValueError::new_err("batch state poisoned"))?
+            .take();
         if let Some(h) = handle {
             py.detach(|| h.join())
                 .map_err(|_| PyValueError::new_err("a learner thread panicked"))?

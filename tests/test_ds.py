@@ -121,3 +121,28 @@ def test_bad_inputs_name_the_argument():
 def test_package_exports():
     assert reachrl.DynamicalSystem is DynamicalSystem
     assert callable(reachrl.gamma) and callable(reachrl.joint_limit_factor)
+
+
+def test_rollout_many_matches_single_rollouts():
+    from reachrl import tasks
+
+    task = tasks.box_task()
+    ds, arm, scene = task.ds, task.robot, task.scene
+    rng = np.random.default_rng(11)
+    starts = np.array([tasks.box_task(start=s).start for s in tasks.box_starts(6)])
+    mods = task.modulation()[None] + rng.normal(scale=0.2, size=(6, ds.n_samples, 4))
+    pos, blocked = ds.rollout_many(starts, task.goal, mods, robot=arm, scene=scene)
+    assert pos.shape == (6, ds.n_samples, 4) and blocked.shape == (6, ds.n_samples - 1)
+    assert blocked.any()
+    for i in range(6):
+        one = ds.rollout(starts[i], task.goal, mods[i], robot=arm, scene=scene)
+        np.testing.assert_array_equal(pos[i], one.positions)
+        np.testing.assert_array_equal(blocked[i], one.blocked)
+    shared, _ = ds.rollout_many(starts, np.tile(task.goal, (6, 1)), task.modulation(), mode="modulation")
+    np.testing.assert_array_equal(shared[2], ds.rollout(starts[2], task.goal, task.modulation(), mode="modulation").positions)
+    with pytest.raises(ValueError, match="starts"):
+        ds.rollout_many(np.zeros((3, 5)), task.goal)
+    with pytest.raises(ValueError, match="rollout 1"):
+        bad = starts[:2].copy()
+        bad[1, 0] = 10.0
+        ds.rollout_many(bad, task.goal)
