@@ -132,6 +132,8 @@ class DynamicalSystem:
         self.alpha, self.beta, self.dt, self.duration = float(alpha), float(beta), float(dt), float(duration)
         self.contact: ContactModel = contact
         self.joint_limits: Float = np.column_stack([lower, upper])
+        self._times = np.arange(self._core.n_samples) * self.dt
+        self._times.flags.writeable = False
 
     @property
     def dof(self) -> int:
@@ -145,8 +147,8 @@ class DynamicalSystem:
 
     @property
     def times(self) -> Float:
-        """The time grid ``n * dt`` of a rollout, shape (N,)."""
-        return np.arange(self.n_samples) * self.dt
+        """The time grid ``n * dt`` of a rollout, shape (N,) (read-only)."""
+        return self._times
 
     def rollout(
         self,

@@ -163,3 +163,29 @@ def test_bad_configs_raise_value_errors(blocked_reach):
     inside = Scene([Box(t.robot.hand_position(t.start), [0.05] * 3)])
     with pytest.raises(ValueError, match="start configuration is in collision"):
         learn(Task(t.basis, t.start, t.goal, t.ds, t.robot, inside))
+
+
+def test_joint_critic_basis_and_learning(blocked_reach):
+    task = blocked_reach
+    K, s = task.basis.mu.shape
+    normals = np.random.default_rng(4).normal(size=K * s)
+    per = NACConfig()
+    joint = NACConfig(critic="joint")
+    _, r1, phis = task._core(per).probe_trial(per._core(), normals)
+    _, r2, (phi,) = task._core(joint).probe_trial(joint._core(), normals)
+    assert r1 == r2
+    # one critic over all K*s means: [1, score_1, ..., score_K]
+    np.testing.assert_array_equal(phi, np.concatenate([[1.0]] + [p[1:] for p in phis]))
+    res = learn_many(task, joint.replace(max_trials=3000), seeds=[0, 1, 2], progress=False)
+    assert sum(r.success for r in res) >= 2
+    for r in res:
+        if r.success:
+            assert not task.robot.in_collision(r.ds_trajectory.positions, task.scene).any()
+
+
+def test_convergence_stop_records_the_reward_of_the_means(blocked_reach):
+    res = learn(blocked_reach, NACConfig(stop="convergence", h_r=5, epsilon_r=50.0, max_trials=3000), seed=0)
+    assert res.trials < 3000 and len(res.evaluation_rewards) > 5
+    assert res.evaluation_trials[0] == 1 and np.all(np.diff(res.evaluation_trials) > 0)
+    tail = res.evaluation_rewards[-6:]
+    assert np.mean(np.abs(tail[-1] - tail[:-1])) < 50.0
