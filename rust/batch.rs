@@ -145,41 +145,12 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::Scene;
-    use crate::ds::{Contact, DsParams, DynamicalSystem, JointLimits};
-    use crate::nac::{LearnMode, ModulationBasis, Reward};
+    use crate::nac::LearnMode;
 
     fn task(goal: [f64; 2]) -> Arc<Task> {
-        let params = DsParams {
-            duration: 1.0,
-            ..DsParams::default()
-        };
-        let ds = DynamicalSystem::new(
-            params,
-            JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap(),
-            Contact::Slide,
-        )
-        .unwrap();
-        let n = ds.n_samples();
-        let basis = ModulationBasis {
-            n,
-            k: 1,
-            s: 2,
-            h: vec![1.0; n],
-            c: vec![0.0; n * 2],
-            sigma: (0..n).flat_map(|_| [0.04, 0.0, 0.0, 0.04]).collect(),
-            mu: vec![1.0, 0.5],
-            component_cov: vec![0.04, 0.0, 0.0, 0.04],
-        };
-        Arc::new(Task {
-            ds,
-            arm: None,
-            scene: Arc::new(Scene::empty()),
-            basis: Arc::new(basis),
-            start: vec![0.0, 0.0],
-            goal: goal.to_vec(),
-            reward: Reward::Reach { c1: 1.0, c2: 100.0 },
-        })
+        let mut task = crate::nac::tests::toy_task();
+        task.goal = goal.to_vec();
+        Arc::new(task)
     }
 
     fn jobs() -> Vec<Job> {

@@ -312,8 +312,24 @@ impl DynamicalSystem {
         }
         let (subsets, subset_groups) = proper_subsets(s.min(MAX_SLIDE_JOINTS));
         let bounded = |i: usize| limits.lower[i].is_finite() && limits.upper[i].is_finite();
-        let limit_centre = (0..s).map(|i| if bounded(i) { 0.5 * (limits.lower[i] + limits.upper[i]) } else { 0.0 }).collect();
-        let limit_scale = (0..s).map(|i| if bounded(i) { 1.52 / (limits.upper[i] - limits.lower[i]) } else { 0.0 }).collect();
+        let limit_centre = (0..s)
+            .map(|i| {
+                if bounded(i) {
+                    0.5 * (limits.lower[i] + limits.upper[i])
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let limit_scale = (0..s)
+            .map(|i| {
+                if bounded(i) {
+                    1.52 / (limits.upper[i] - limits.lower[i])
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Ok(Self {
             params,
             limits,

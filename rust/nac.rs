@@ -1024,7 +1024,7 @@ pub fn learn(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::ds::{Contact, DsParams, JointLimits};
 
@@ -1105,7 +1105,7 @@ mod tests {
 
     /// A 2-joint point "arm" in free space whose demonstrated modulation
     /// overshoots: RL alone must learn to land within d.
-    fn toy_task() -> Task {
+    pub(crate) fn toy_task() -> Task {
         let params = DsParams {
             duration: 1.0,
             ..DsParams::default()

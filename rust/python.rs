@@ -298,6 +298,18 @@ impl PyRobot {
         })
     }
 
+    /// `query` applied to each row of an (M, dof) array.
+    fn per_config<'py, T: numpy::Element>(
+        &self,
+        py: Python<'py>,
+        qs: &PyReadonlyArray2<'py, f64>,
+        query: impl Fn(&[f64]) -> Result<T, Error>,
+    ) -> PyResult<Bound<'py, PyArray1<T>>> {
+        let (_, data) = rows("q", qs, self.arm.dof())?;
+        let out: Result<Vec<T>, Error> = data.chunks(self.arm.dof()).map(query).collect();
+        Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
+    }
+
     fn q<'a>(&self, q: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
         let q = slice("q", q)?;
         self.arm.chain.check_q(q).map_err(to_py)?;
@@ -504,12 +516,7 @@ impl PyRobot {
         qs: PyReadonlyArray2<'py, f64>,
         scene: &PyScene,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
-        let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<bool>, Error> = data
-            .chunks(self.arm.dof())
-            .map(|q| self.arm.in_collision(q, &scene.scene))
-            .collect();
-        Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
+        self.per_config(py, &qs, |q| self.arm.in_collision(q, &scene.scene))
     }
 
     /// Smallest link-obstacle distance of each configuration (M, dof).
@@ -519,12 +526,7 @@ impl PyRobot {
         qs: PyReadonlyArray2<'py, f64>,
         scene: &PyScene,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<f64>, Error> = data
-            .chunks(self.arm.dof())
-            .map(|q| self.arm.distance(q, &scene.scene))
-            .collect();
-        Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
+        self.per_config(py, &qs, |q| self.arm.distance(q, &scene.scene))
     }
 
     /// Whether each configuration's hand point is inside a forbidden volume.
@@ -534,12 +536,7 @@ impl PyRobot {
         qs: PyReadonlyArray2<'py, f64>,
         scene: &PyScene,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
-        let (_, data) = rows("q", &qs, self.arm.dof())?;
-        let out: Result<Vec<bool>, Error> = data
-            .chunks(self.arm.dof())
-            .map(|q| self.arm.hand_in_forbidden(q, &scene.scene))
-            .collect();
-        Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
+        self.per_config(py, &qs, |q| self.arm.hand_in_forbidden(q, &scene.scene))
     }
 
     /// (link, obstacle) pairs in contact at one configuration.
