@@ -139,10 +139,18 @@ fn arm() -> Arc<Arm> {
     Arc::new(Arm::new(Chain::from_urdf_str(HOAP3_URDF, &ChainSpec::default()).unwrap()).unwrap())
 }
 
-fn system(f: &Fixture, arm: &Arm, params: DsParams) -> DynamicalSystem {
+fn system(arm: &Arm, params: DsParams) -> DynamicalSystem {
     let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
-    let _ = f;
     DynamicalSystem::new(params, limits, Contact::Slide).unwrap()
+}
+
+/// The box task's scene without the plate: the demonstrated path is free.
+fn scene_without_plate(f: &Fixture) -> Vec<Body> {
+    f.boxes
+        .iter()
+        .filter(|b| b.name != "plate")
+        .cloned()
+        .collect()
 }
 
 /// Spheres far from the arm (2 m away), to measure the bounding-box pruning.
@@ -175,7 +183,7 @@ fn rollout(c: &mut Criterion) {
     let f = fixture();
     let arm = arm();
     let params = resampled(&f, 200);
-    let ds = system(&f, &arm, params);
+    let ds = system(&arm, params);
     let n = ds.n_samples();
     let b = basis(&Fixture {
         params,
@@ -199,12 +207,7 @@ fn rollout(c: &mut Criterion) {
             black_box(traj.last()[0])
         })
     });
-    let without_plate: Vec<Body> = f
-        .boxes
-        .iter()
-        .filter(|b| b.name != "plate")
-        .cloned()
-        .collect();
+    let without_plate = scene_without_plate(&f);
     for (name, bodies) in [
         (
             "1_obstacle",
@@ -253,19 +256,11 @@ fn rollout(c: &mut Criterion) {
 fn rollout_scaling(c: &mut Criterion) {
     let f = fixture();
     let arm = arm();
-    let scene = Scene::new(
-        &f.boxes
-            .iter()
-            .filter(|b| b.name != "plate")
-            .cloned()
-            .collect::<Vec<_>>(),
-        &[],
-    )
-    .unwrap();
+    let scene = Scene::new(&scene_without_plate(&f), &[]).unwrap();
     let mut group = c.benchmark_group("rollout_steps");
     for steps in [100usize, 200, 400, 800] {
         let params = resampled(&f, steps);
-        let ds = system(&f, &arm, params);
+        let ds = system(&arm, params);
         let b = basis(&Fixture {
             params,
             ..fixture()
@@ -325,7 +320,7 @@ fn kinematics(c: &mut Criterion) {
 fn box_task(f: &Fixture) -> Task {
     let arm = arm();
     Task {
-        ds: system(f, &arm, f.params),
+        ds: system(&arm, f.params),
         scene: Arc::new(Scene::new(&f.boxes, &[]).unwrap()),
         arm: Some(arm),
         basis: Arc::new(basis(f)),

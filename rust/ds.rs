@@ -446,16 +446,16 @@ impl DynamicalSystem {
         if positions.len() != m * n * s || blocked.len() != m * (n - 1) {
             return Err(invalid("output buffers have the wrong size"));
         }
-        let row = |data: &'_ [f64], rows: usize, len: usize, i: usize| -> std::ops::Range<usize> {
+        // Row i of a table that has either one row for all or one per rollout.
+        let row = |rows: usize, len: usize, i: usize| {
             let r = if rows == 1 { 0 } else { i };
-            let _ = data;
             r * len..(r + 1) * len
         };
         for i in 0..m {
             let (st, gl, md) = (
                 &starts[i * s..(i + 1) * s],
-                &goals[row(goals, goal_rows, s, i)],
-                &modulations[row(modulations, mod_rows, n * s, i)],
+                &goals[row(goal_rows, s, i)],
+                &modulations[row(mod_rows, n * s, i)],
             );
             self.check_inputs(st, gl, md)
                 .map_err(|e| invalid(format!("rollout {i}: {e}")))?;
@@ -463,8 +463,8 @@ impl DynamicalSystem {
         let mut ws = Workspace::new(s);
         let mut traj = Trajectory::new(n, s);
         for i in 0..m {
-            let goal = &goals[row(goals, goal_rows, s, i)];
-            let u = &modulations[row(modulations, mod_rows, n * s, i)];
+            let goal = &goals[row(goal_rows, s, i)];
+            let u = &modulations[row(mod_rows, n * s, i)];
             self.rollout_into(
                 &starts[i * s..(i + 1) * s],
                 goal,

@@ -54,23 +54,19 @@ fn slice2<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64
 }
 
 fn parse_mode(mode: &str) -> PyResult<Mode> {
-    match mode {
-        "ds" => Ok(Mode::Ds),
-        "modulation" => Ok(Mode::Modulation),
-        _ => Err(PyValueError::new_err(format!(
-            "mode must be 'ds' or 'modulation', got {mode:?}"
-        ))),
-    }
+    choice(
+        "mode",
+        mode,
+        &[("ds", Mode::Ds), ("modulation", Mode::Modulation)],
+    )
 }
 
 fn parse_contact(contact: &str) -> PyResult<Contact> {
-    match contact {
-        "slide" => Ok(Contact::Slide),
-        "freeze" => Ok(Contact::Freeze),
-        _ => Err(PyValueError::new_err(format!(
-            "contact must be 'slide' or 'freeze', got {contact:?}"
-        ))),
-    }
+    choice(
+        "contact",
+        contact,
+        &[("slide", Contact::Slide), ("freeze", Contact::Freeze)],
+    )
 }
 
 fn matrix<'py>(
