@@ -112,50 +112,118 @@ impl ParryShape {
     }
 }
 
-/// Capsule against box, decided without GJK where that is easy: the core
-/// segment in the box's frame against the box grown by the radius. Returns
-/// Some(verdict) when the cheap tests settle it, None otherwise.
-fn capsule_box_quick(
-    pa: &Isometry3<f64>,
-    seg: &Segment,
-    r: f64,
-    pb: &Isometry3<f64>,
-    cuboid: &Cuboid,
-) -> Option<bool> {
-    let to_box = pb.inv_mul(pa);
-    let (a, b) = (to_box * seg.a, to_box * seg.b);
-    let h = cuboid.half_extents;
-    // Separated along a box axis by more than the radius: a separating plane.
+/// Squared distance between the segment `a`-`b` and the box `[-h, h]`, both
+/// in the box's frame, in closed form.
+///
+/// The squared distance from `a + t (b - a)` to the box is convex and, between
+/// the parameters where the point crosses a face plane (at most six), a
+/// quadratic in `t`; the minimum is the least of each piece's minimum. This
+/// replaces GJK for the pair that dominates the arm's queries: a link capsule
+/// against a box.
+fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vector3<f64>) -> f64 {
+    let d = b - a;
+    let mut cuts = [0.0f64; 8];
+    let mut n = 0;
+    cuts[n] = 0.0;
+    n += 1;
     for i in 0..3 {
-        if (a[i] > h[i] + r && b[i] > h[i] + r) || (a[i] < -h[i] - r && b[i] < -h[i] - r) {
-            return Some(false);
+        if d[i] != 0.0 {
+            for bound in [-h[i], h[i]] {
+                let t = (bound - a[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    cuts[n] = t;
+                    n += 1;
+                }
+            }
         }
     }
-    // An end point within the radius of the box: touching.
-    let near = |p: &Point3<f64>| {
-        let d = Vector3::new(
-            (p.x.abs() - h.x).max(0.0),
-            (p.y.abs() - h.y).max(0.0),
-            (p.z.abs() - h.z).max(0.0),
-        );
-        d.norm_squared() <= r * r
+    cuts[n] = 1.0;
+    n += 1;
+    cuts[..n].sort_unstable_by(f64::total_cmp);
+    let sq_at = |t: f64| -> f64 {
+        (0..3)
+            .map(|i| {
+                let p = a[i] + t * d[i];
+                let out = (p.abs() - h[i]).max(0.0);
+                out * out
+            })
+            .sum()
     };
-    if near(&a) || near(&b) {
-        return Some(true);
+    let mut best = sq_at(0.0).min(sq_at(1.0));
+    for w in cuts[..n].windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        // On this piece each axis is below, inside or above the box throughout.
+        let mid = 0.5 * (t0 + t1);
+        let (mut qa, mut qb) = (0.0, 0.0);
+        for i in 0..3 {
+            let p = a[i] + mid * d[i];
+            let bound = if p > h[i] {
+                h[i]
+            } else if p < -h[i] {
+                -h[i]
+            } else {
+                continue;
+            };
+            qa += d[i] * d[i];
+            qb += d[i] * (a[i] - bound);
+        }
+        if qa > 0.0 {
+            let t = (-qb / qa).clamp(t0, t1);
+            best = best.min(sq_at(t));
+        }
     }
-    None
+    best
+}
+
+/// A capsule-box pair in the box's frame: the segment's end points, the
+/// capsule radius and the box half extents.
+fn capsule_in_box_frame(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+) -> Option<(Point3<f64>, Point3<f64>, f64, Vector3<f64>)> {
+    let (seg, r, ps, cuboid, pc) = match (a, b) {
+        (ParryShape::Capsule(seg, r), ParryShape::Cuboid(c)) => (seg, *r, pa, c, pb),
+        (ParryShape::Cuboid(c), ParryShape::Capsule(seg, r)) => (seg, *r, pb, c, pa),
+        _ => return None,
+    };
+    let to_box = pc.inv_mul(ps);
+    Some((to_box * seg.a, to_box * seg.b, r, cuboid.half_extents))
+}
+
+/// Distance between the cores of two placed shapes (0 when they overlap).
+fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
+    match capsule_in_box_frame(pa, a, pb, b) {
+        Some((p, q, _, h)) => segment_box_sq_distance(&p, &q, &h).sqrt(),
+        None => query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0),
+    }
 }
 
 /// Whether two placed shapes touch or overlap (exact).
 fn touching(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> bool {
-    if let (ParryShape::Capsule(seg, r), ParryShape::Cuboid(cuboid)) = (a, b) {
-        if let Some(verdict) = capsule_box_quick(pa, seg, *r, pb, cuboid) {
-            return verdict;
+    if let Some((p, q, r, h)) = capsule_in_box_frame(pa, a, pb, b) {
+        // A separating face plane or an end point near the box settles most
+        // pairs before the closed-form distance.
+        for i in 0..3 {
+            if (p[i] > h[i] + r && q[i] > h[i] + r) || (p[i] < -h[i] - r && q[i] < -h[i] - r) {
+                return false;
+            }
         }
+        let near = |x: &Point3<f64>| {
+            (0..3)
+                .map(|i| (x[i].abs() - h[i]).max(0.0).powi(2))
+                .sum::<f64>()
+                <= r * r
+        };
+        return near(&p) || near(&q) || segment_box_sq_distance(&p, &q, &h) <= r * r;
     }
     let margin = a.margin() + b.margin();
     if margin > 0.0 {
-        query::distance(pa, a.core(), pb, b.core()).map_or(true, |d| d <= margin)
+        core_distance(pa, a, pb, b) <= margin
     } else {
         query::intersection_test(pa, a.core(), pb, b.core()).unwrap_or(true)
     }
@@ -163,8 +231,7 @@ fn touching(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryS
 
 /// Distance between two placed shapes, 0 when they touch or overlap.
 fn separation(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
-    let d = query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0);
-    (d - a.margin() - b.margin()).max(0.0)
+    (core_distance(pa, a, pb, b) - a.margin() - b.margin()).max(0.0)
 }
 
 /// A primitive placed in the world, with its bounding box.
@@ -577,6 +644,43 @@ mod tests {
             arm.collision_links(),
             vec!["upper_arm".to_string(), "forearm".to_string()]
         );
+    }
+
+    #[test]
+    fn closed_form_segment_box_distance_matches_parry() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+        for k in 0..20_000 {
+            let h = Vector3::new(u(0.002, 0.1), u(0.002, 0.1), u(0.002, 0.1));
+            let scale = if k % 3 == 0 { 0.05 } else { 0.3 };
+            let a = Point3::new(u(-scale, scale), u(-scale, scale), u(-scale, scale));
+            let b = if k % 7 == 0 {
+                a
+            } else {
+                Point3::new(u(-scale, scale), u(-scale, scale), u(-scale, scale))
+            };
+            let ours = segment_box_sq_distance(&a, &b, &h).sqrt();
+            let parry = query::distance(
+                &Isometry3::identity(),
+                &Segment::new(a, b),
+                &Isometry3::identity(),
+                &Cuboid::new(h),
+            )
+            .unwrap();
+            assert!(
+                (ours - parry).abs() < 1e-9,
+                "a {a:?} b {b:?} h {h:?}: {ours} vs parry {parry}"
+            );
+        }
+        // Axis-parallel segments, exactly on faces and through the box.
+        let h = Vector3::new(0.1, 0.2, 0.3);
+        let on = |a: [f64; 3], b: [f64; 3]| {
+            segment_box_sq_distance(&Point3::from(a), &Point3::from(b), &h).sqrt()
+        };
+        assert!((on([0.3, -1.0, 0.0], [0.3, 1.0, 0.0]) - 0.2).abs() < 1e-15);
+        assert_eq!(on([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]), 0.0);
+        assert_eq!(on([0.1, 0.2, 0.3], [0.1, 0.2, 0.3]), 0.0);
     }
 
     #[test]
