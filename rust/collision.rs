@@ -178,34 +178,52 @@ fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vector3<f64>) -
     best
 }
 
-/// A capsule-box pair in the box's frame: the segment's end points, the
-/// capsule radius and the box half extents.
+/// A capsule against a box, seen from the box's frame.
+struct CapsuleInBox {
+    a: Point3<f64>,
+    b: Point3<f64>,
+    radius: f64,
+    half: Vector3<f64>,
+}
+
+/// The pair in the box's frame, if it is a capsule and a box.
 fn capsule_in_box_frame(
     pa: &Isometry3<f64>,
     a: &ParryShape,
     pb: &Isometry3<f64>,
     b: &ParryShape,
-) -> Option<(Point3<f64>, Point3<f64>, f64, Vector3<f64>)> {
+) -> Option<CapsuleInBox> {
     let (seg, r, ps, cuboid, pc) = match (a, b) {
         (ParryShape::Capsule(seg, r), ParryShape::Cuboid(c)) => (seg, *r, pa, c, pb),
         (ParryShape::Cuboid(c), ParryShape::Capsule(seg, r)) => (seg, *r, pb, c, pa),
         _ => return None,
     };
     let to_box = pc.inv_mul(ps);
-    Some((to_box * seg.a, to_box * seg.b, r, cuboid.half_extents))
+    Some(CapsuleInBox {
+        a: to_box * seg.a,
+        b: to_box * seg.b,
+        radius: r,
+        half: cuboid.half_extents,
+    })
 }
 
 /// Distance between the cores of two placed shapes (0 when they overlap).
 fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
     match capsule_in_box_frame(pa, a, pb, b) {
-        Some((p, q, _, h)) => segment_box_sq_distance(&p, &q, &h).sqrt(),
+        Some(c) => segment_box_sq_distance(&c.a, &c.b, &c.half).sqrt(),
         None => query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0),
     }
 }
 
 /// Whether two placed shapes touch or overlap (exact).
 fn touching(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> bool {
-    if let Some((p, q, r, h)) = capsule_in_box_frame(pa, a, pb, b) {
+    if let Some(CapsuleInBox {
+        a: p,
+        b: q,
+        radius: r,
+        half: h,
+    }) = capsule_in_box_frame(pa, a, pb, b)
+    {
         // A separating face plane or an end point near the box settles most
         // pairs before the closed-form distance.
         for i in 0..3 {

@@ -692,8 +692,8 @@ mod tests {
                 x[i] += u[step * 2 + i] * 0.02;
             }
         }
-        for i in 0..2 {
-            assert!((traj.last()[i] - x[i]).abs() < 1e-9);
+        for (got, want) in traj.last().iter().zip(x) {
+            assert!((got - want).abs() < 1e-9);
         }
     }
 

@@ -293,7 +293,7 @@ impl Chain {
                     JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
                     _ => (j.limit.lower, j.limit.upper),
                 };
-                if !(lo < hi) {
+                if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
                     return Err(Error::Urdf(format!(
                         "joint {:?} needs limits with lower < upper, got [{lo}, {hi}] (a missing <limit> reads as [0, 0])",
                         j.name

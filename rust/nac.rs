@@ -360,6 +360,9 @@ pub struct LearnerResult {
     pub cancelled: bool,
 }
 
+/// One probed trial: the noisy command (N x s), its reward, each critic's basis vector.
+pub type Probe = (Vec<f64>, f64, Vec<Vec<f64>>);
+
 /// The obstruction of a task: free space or the arm in its scene.
 enum Blocker<'a> {
     Free(Unobstructed),
@@ -862,10 +865,7 @@ impl<'a> Learner<'a> {
     /// One noisy trial from given standard normals (K*s for episode, N*s for
     /// step exploration) with the demonstrated means: the noisy command, its
     /// reward and each critic's basis vector. For checking against a reference.
-    pub fn probe_trial(
-        &mut self,
-        normals: &[f64],
-    ) -> Result<(Vec<f64>, f64, Vec<Vec<f64>>), Error> {
+    pub fn probe_trial(&mut self, normals: &[f64]) -> Result<Probe, Error> {
         if normals.len() != self.eps.len() {
             return Err(invalid(format!(
                 "normals must have {} values, got {}",

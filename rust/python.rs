@@ -433,6 +433,7 @@ impl PyRobot {
 
     /// Damped least-squares IK: (q, reached, residual, iterations).
     #[pyo3(signature = (target, q0, tolerance = 1e-5, max_iterations = 200, damping = 1e-3, restarts = 16))]
+    #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &self,
         py: Python<'py>,
