@@ -3,178 +3,18 @@
 
 use std::hint::black_box;
 use std::sync::atomic::{AtomicBool, AtomicU64};
-use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use nalgebra::{Isometry3, Vector3};
-use reachrl::collision::{Arm, Body, Scene};
-use reachrl::ds::{
-    Contact, DsParams, DynamicalSystem, JointLimits, Mode, Trajectory, Unobstructed, Workspace,
+use nalgebra::Isometry3;
+use reachrl::collision::Scene;
+use reachrl::ds::{Mode, Trajectory, Unobstructed, Workspace};
+use reachrl::nac::{learn, Learner, NacConfig};
+
+#[path = "fixture.rs"]
+mod fixture;
+use fixture::{
+    arm, basis, box_task, far_spheres, fixture, resampled, scene_without_plate, system, Fixture,
 };
-use reachrl::kinematics::{Chain, ChainSpec, Primitive, HOAP3_URDF};
-use reachrl::nac::{learn, Learner, ModulationBasis, NacConfig, Reward, Task};
-
-/// The box task's numbers.
-struct Fixture {
-    params: DsParams,
-    start: Vec<f64>,
-    goal: Vec<f64>,
-    boxes: Vec<Body>,
-    /// GMM over [t, velocities]: (prior, mean (1+s), covariance (1+s)^2).
-    components: Vec<(f64, Vec<f64>, Vec<f64>)>,
-}
-
-fn fixture() -> Fixture {
-    let text = include_str!("box_task.txt");
-    let mut f = Fixture {
-        params: DsParams::default(),
-        start: vec![],
-        goal: vec![],
-        boxes: vec![],
-        components: vec![],
-    };
-    for line in text.lines().filter(|l| !l.starts_with('#')) {
-        let mut it = line.split_whitespace();
-        let key = it.next().unwrap();
-        let name = if key == "box" {
-            it.next().unwrap().to_string()
-        } else {
-            String::new()
-        };
-        let v: Vec<f64> = it.map(|x| x.parse().unwrap()).collect();
-        match key {
-            "ds" => {
-                f.params = DsParams {
-                    alpha: v[0],
-                    beta: v[1],
-                    dt: v[2],
-                    duration: v[3],
-                }
-            }
-            "start" => f.start = v,
-            "goal" => f.goal = v,
-            "box" => f.boxes.push(
-                Body::new(
-                    name,
-                    Primitive::Box {
-                        half_extents: Vector3::new(v[3], v[4], v[5]) * 0.5,
-                    },
-                    [v[0], v[1], v[2]],
-                    [v[6], v[7], v[8]],
-                )
-                .unwrap(),
-            ),
-            "component" => {
-                let d = ((v.len() - 1) as f64).sqrt() as usize; // 1 + d + d*d values
-                let d = (1..=d).find(|d| 1 + d + d * d == v.len()).unwrap();
-                f.components
-                    .push((v[0], v[1..1 + d].to_vec(), v[1 + d..].to_vec()));
-            }
-            _ => panic!("unknown line {key}"),
-        }
-    }
-    f
-}
-
-/// GMR of the fixture's GMM at the rollout's time samples (SPEC 2), the
-/// tables the learner runs on.
-fn basis(f: &Fixture) -> ModulationBasis {
-    let n = f.params.n_samples();
-    let k = f.components.len();
-    let d = f.components[0].1.len();
-    let s = d - 1;
-    let (mut h, mut c, mut sigma) = (vec![0.0; n * k], vec![0.0; n * k * s], vec![0.0; n * s * s]);
-    let mut cond = vec![0.0; k * s * s];
-    for (j, (_, _, cov)) in f.components.iter().enumerate() {
-        for a in 0..s {
-            for b in 0..s {
-                cond[j * s * s + a * s + b] =
-                    cov[(1 + a) * d + 1 + b] - cov[(1 + a) * d] * cov[1 + b] / cov[0];
-            }
-        }
-    }
-    for t in 0..n {
-        let time = t as f64 * f.params.dt;
-        let logs: Vec<f64> = f
-            .components
-            .iter()
-            .map(|(p, m, cov)| {
-                p.ln()
-                    - 0.5
-                        * ((2.0 * std::f64::consts::PI * cov[0]).ln()
-                            + (time - m[0]).powi(2) / cov[0])
-            })
-            .collect();
-        let max = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let total: f64 = logs.iter().map(|l| (l - max).exp()).sum();
-        for (j, (_, m, cov)) in f.components.iter().enumerate() {
-            let hj = (logs[j] - max).exp() / total;
-            h[t * k + j] = hj;
-            for a in 0..s {
-                c[(t * k + j) * s + a] = cov[(1 + a) * d] / cov[0] * (time - m[0]);
-                for b in 0..s {
-                    sigma[t * s * s + a * s + b] += hj * hj * cond[j * s * s + a * s + b];
-                }
-            }
-        }
-    }
-    let mu = f
-        .components
-        .iter()
-        .flat_map(|(_, m, _)| m[1..].to_vec())
-        .collect();
-    ModulationBasis {
-        n,
-        k,
-        s,
-        h,
-        c,
-        sigma,
-        mu,
-        component_cov: cond,
-    }
-}
-
-fn arm() -> Arc<Arm> {
-    Arc::new(Arm::new(Chain::from_urdf_str(HOAP3_URDF, &ChainSpec::default()).unwrap()).unwrap())
-}
-
-fn system(arm: &Arm, params: DsParams) -> DynamicalSystem {
-    let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
-    DynamicalSystem::new(params, limits, Contact::Slide).unwrap()
-}
-
-/// The box task's scene without the plate: the demonstrated path is free.
-fn scene_without_plate(f: &Fixture) -> Vec<Body> {
-    f.boxes
-        .iter()
-        .filter(|b| b.name != "plate")
-        .cloned()
-        .collect()
-}
-
-/// Spheres far from the arm (2 m away), to measure the bounding-box pruning.
-fn far_spheres(n: usize) -> Vec<Body> {
-    (0..n)
-        .map(|i| {
-            Body::new(
-                format!("far{i}"),
-                Primitive::Sphere { radius: 0.05 },
-                [2.0, i as f64 * 0.2, 0.0],
-                [0.0; 3],
-            )
-            .unwrap()
-        })
-        .collect()
-}
-
-/// The box task's movement sampled with `steps` steps (dt = T / steps).
-fn resampled(f: &Fixture, steps: usize) -> DsParams {
-    DsParams {
-        dt: f.params.duration / steps as f64,
-        ..f.params
-    }
-}
 
 /// One 200-step rollout of the 4-joint HOAP-3 arm along the demonstrated
 /// modulation: free space, one obstacle, the box scene without the plate
@@ -314,19 +154,6 @@ fn kinematics(c: &mut Criterion) {
         c.bench_function(name, |b| {
             b.iter(|| black_box(check.blocks(black_box(&f.start), 0)))
         });
-    }
-}
-
-fn box_task(f: &Fixture) -> Task {
-    let arm = arm();
-    Task {
-        ds: system(&arm, f.params),
-        scene: Arc::new(Scene::new(&f.boxes, &[]).unwrap()),
-        arm: Some(arm),
-        basis: Arc::new(basis(f)),
-        start: f.start.clone(),
-        goal: f.goal.clone(),
-        reward: Reward::Reach { c1: 1.0, c2: 100.0 },
     }
 }
 
