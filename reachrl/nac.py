@@ -397,6 +397,10 @@ def learn_many(
         run.cancel()
         collect(run.join())
         raise Interrupted(results) from None
+    except BaseException:
+        run.cancel()  # e.g. on_result failed: stop the workers, then report it
+        run.join()
+        raise
     finally:
         if bar is not None:
             bar.close()

@@ -8,7 +8,6 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import reachrl  # noqa: E402
 from reachrl import GMR, Box, Demonstrations, DynamicalSystem, Robot, Scene, Task  # noqa: E402
 
 

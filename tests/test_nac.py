@@ -189,3 +189,15 @@ def test_convergence_stop_records_the_reward_of_the_means(blocked_reach):
     assert res.evaluation_trials[0] == 1 and np.all(np.diff(res.evaluation_trials) > 0)
     tail = res.evaluation_rewards[-6:]
     assert np.mean(np.abs(tail[-1] - tail[:-1])) < 50.0
+
+
+def test_a_failing_callback_stops_the_batch(blocked_reach):
+    calls = []
+
+    def fail(i, result):
+        calls.append(i)
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        learn_many(blocked_reach, NACConfig(mode="rl", max_trials=300), seeds=list(range(50)), progress=False, on_result=fail)
+    assert len(calls) == 1
