@@ -499,8 +499,9 @@ pub struct ArmInScene<'a> {
 /// subset. The poses are the same products as [`Chain::link_poses_into`]'s,
 /// so verdicts are bit-identical to the direct test.
 struct SubsetMemo {
-    xs: Vec<f64>,
-    cand: Vec<f64>,
+    /// Per joint of the configuration: its motion at the current value and at
+    /// the candidate's (two sin_cos per joint and blocked step).
+    motions: Vec<[Isometry3<f64>; 2]>,
     /// Per link: its pose for each pattern of the joints up to its last one.
     poses: Vec<Vec<Option<Isometry3<f64>>>>,
     /// Per link shape: 0 unknown, 1 free, 2 blocked, for each pattern.
@@ -511,8 +512,7 @@ impl SubsetMemo {
     fn new(arm: &Arm) -> Self {
         let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
         Self {
-            xs: vec![0.0; arm.dof()],
-            cand: vec![0.0; arm.dof()],
+            motions: vec![[Isometry3::identity(); 2]; arm.dof()],
             poses: arm
                 .chain
                 .links
@@ -542,14 +542,10 @@ impl SubsetMemo {
         } else {
             let parent = self.pose(chain, k - 1, mask);
             let joint = &chain.joints[k - 1];
-            let value = joint.dof.map(|d| {
-                if mask & (1 << d) != 0 {
-                    self.cand[d]
-                } else {
-                    self.xs[d]
-                }
-            });
-            chain.place(&parent, joint, value)
+            let motion = joint
+                .dof
+                .map(|d| &self.motions[d][usize::from(mask & (1 << d) != 0)]);
+            chain.place(&parent, joint, motion)
         };
         self.poses[k][key] = Some(p);
         p
@@ -583,8 +579,11 @@ impl Obstruction for ArmInScene<'_> {
 
     fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
         let m = &mut self.memo;
-        m.xs.copy_from_slice(xs);
-        m.cand.copy_from_slice(cand);
+        for joint in &self.arm.chain.joints {
+            if let Some(d) = joint.dof {
+                m.motions[d] = [joint.motion(xs[d]), joint.motion(cand[d])];
+            }
+        }
         m.poses
             .iter_mut()
             .for_each(|v| v.iter_mut().for_each(|p| *p = None));

@@ -38,7 +38,7 @@ impl ChainJoint {
     /// The joint's motion at value `q`: a rotation about (revolute,
     /// continuous) or a translation along (prismatic) its unit axis.
     #[inline]
-    fn motion(&self, q: f64) -> Isometry3<f64> {
+    pub fn motion(&self, q: f64) -> Isometry3<f64> {
         match self.kind {
             JointKind::Prismatic => {
                 Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
@@ -421,22 +421,22 @@ impl Chain {
         }
     }
 
-    /// The pose of `joint`'s child link from its parent's pose and the joint
-    /// value (None for a fixed joint): `parent * origin * motion(value)`.
+    /// The pose of `joint`'s child link from its parent's pose and the joint's
+    /// motion at its value (None for a fixed joint): `parent * origin * motion`.
     #[inline]
     pub fn place(
         &self,
         parent: &Isometry3<f64>,
         joint: &ChainJoint,
-        value: Option<f64>,
+        motion: Option<&Isometry3<f64>>,
     ) -> Isometry3<f64> {
         let mut pose = if joint.origin_is_identity {
             *parent
         } else {
             parent * joint.origin
         };
-        if let Some(v) = value {
-            pose *= joint.motion(v);
+        if let Some(m) = motion {
+            pose *= m;
         }
         pose
     }
