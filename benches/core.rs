@@ -13,7 +13,8 @@ use reachrl::nac::{learn, Learner, NacConfig};
 #[path = "fixture.rs"]
 mod fixture;
 use fixture::{
-    arm, basis, box_task, far_spheres, fixture, resampled, scene_without_plate, system, Fixture,
+    arm, basis, box_task, demonstrated_modulation, far_spheres, fixture, resampled,
+    scene_without_plate, system, Fixture,
 };
 
 /// One 200-step rollout of the 4-joint HOAP-3 arm along the demonstrated
@@ -29,8 +30,7 @@ fn rollout(c: &mut Criterion) {
         params,
         ..fixture()
     });
-    let mut u = vec![0.0; n * 4];
-    b.modulation_into(&b.mu, &mut u);
+    let u = demonstrated_modulation(&b);
     let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
     let mut group = c.benchmark_group("rollout_200_steps");
     group.bench_function("free", |bch| {
@@ -106,8 +106,7 @@ fn rollout_scaling(c: &mut Criterion) {
             ..fixture()
         });
         let n = ds.n_samples();
-        let mut u = vec![0.0; n * 4];
-        b.modulation_into(&b.mu, &mut u);
+        let u = demonstrated_modulation(&b);
         let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
         let mut check = arm.checker(&scene);
         group.bench_with_input(BenchmarkId::from_parameter(steps), &steps, |bch, _| {

@@ -185,3 +185,10 @@ pub fn box_task(f: &Fixture) -> Task {
         reward: Reward::Reach { c1: 1.0, c2: 100.0 },
     }
 }
+
+/// The demonstrated modulation (N x s) of a basis: `m[n] = sum_k h (mu + c)`.
+pub fn demonstrated_modulation(b: &ModulationBasis) -> Vec<f64> {
+    let mut u = vec![0.0; b.n * b.s];
+    b.modulation_into(&b.mu, &mut u);
+    u
+}

@@ -39,8 +39,7 @@ fn main() {
 
     let arm = task.arm.as_ref().unwrap();
     let n = task.ds.n_samples();
-    let mut u = vec![0.0; n * 4];
-    task.basis.modulation_into(&task.basis.mu, &mut u);
+    let u = fixture::demonstrated_modulation(&task.basis);
     let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
     let mut check = arm.checker(&task.scene);
     let clock = Instant::now();
