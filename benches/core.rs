@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::Isometry3;
 use reachrl::collision::Scene;
-use reachrl::ds::{Mode, Trajectory, Unobstructed, Workspace};
+use reachrl::ds::{Mode, Reach, Trajectory, Unobstructed, Workspace};
 use reachrl::nac::{learn, Learner, NacConfig};
 
 #[path = "fixture.rs"]
@@ -36,10 +36,12 @@ fn rollout(c: &mut Criterion) {
     group.bench_function("free", |bch| {
         bch.iter(|| {
             ds.rollout_into(
-                black_box(&f.start),
-                &f.goal,
-                black_box(&u),
-                Mode::Ds,
+                Reach {
+                    start: black_box(&f.start),
+                    goal: &f.goal,
+                    modulation: black_box(&u),
+                    mode: Mode::Ds,
+                },
                 &mut Unobstructed,
                 &mut ws,
                 &mut traj,
@@ -62,25 +64,29 @@ fn rollout(c: &mut Criterion) {
         let scene = Scene::new(&bodies, &[]).unwrap();
         let mut check = arm.checker(&scene);
         ds.rollout_into(
-            &f.start,
-            &f.goal,
-            &u,
-            Mode::Ds,
+            Reach {
+                start: &f.start,
+                goal: &f.goal,
+                modulation: &u,
+                mode: Mode::Ds,
+            },
             &mut check,
             &mut ws,
             &mut traj,
         );
         assert!(
-            !traj.blocked.iter().any(|&x| x),
+            traj.blocked_steps() == 0,
             "{name}: the benchmark path must be free"
         );
         group.bench_function(name, |bch| {
             bch.iter(|| {
                 ds.rollout_into(
-                    black_box(&f.start),
-                    &f.goal,
-                    black_box(&u),
-                    Mode::Ds,
+                    Reach {
+                        start: black_box(&f.start),
+                        goal: &f.goal,
+                        modulation: black_box(&u),
+                        mode: Mode::Ds,
+                    },
                     &mut check,
                     &mut ws,
                     &mut traj,
@@ -112,10 +118,12 @@ fn rollout_scaling(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::from_parameter(steps), &steps, |bch, _| {
             bch.iter(|| {
                 ds.rollout_into(
-                    &f.start,
-                    &f.goal,
-                    black_box(&u),
-                    Mode::Ds,
+                    Reach {
+                        start: &f.start,
+                        goal: &f.goal,
+                        modulation: black_box(&u),
+                        mode: Mode::Ds,
+                    },
                     &mut check,
                     &mut ws,
                     &mut traj,

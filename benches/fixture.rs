@@ -9,6 +9,7 @@ use reachrl::collision::{Arm, Body, Scene};
 use reachrl::ds::{Contact, DsParams, DynamicalSystem, JointLimits};
 use reachrl::kinematics::{Chain, ChainSpec, Primitive, HOAP3_URDF};
 use reachrl::nac::{ModulationBasis, Reward, Task};
+use reachrl::options::RewardKind;
 
 /// The box task's numbers.
 pub struct Fixture {
@@ -72,7 +73,7 @@ pub fn fixture() -> Fixture {
     f
 }
 
-/// GMR of the fixture's GMM at the rollout's time samples (SPEC 2), the
+/// GMR of the fixture's GMM at the rollout's time samples (eq 5-7), the
 /// tables the learner runs on.
 pub fn basis(f: &Fixture) -> ModulationBasis {
     let n = f.params.n_samples();
@@ -182,7 +183,7 @@ pub fn box_task(f: &Fixture) -> Task {
         basis: Arc::new(basis(f)),
         start: f.start.clone(),
         goal: f.goal.clone(),
-        reward: Reward::Reach { c1: 1.0, c2: 100.0 },
+        reward: Reward::default_for(RewardKind::Reach),
     }
 }
 

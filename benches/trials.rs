@@ -44,17 +44,10 @@ fn main() {
     let mut check = arm.checker(&task.scene);
     let clock = Instant::now();
     for _ in 0..1000 {
-        task.ds.rollout_into(
-            &f.start,
-            &f.goal,
-            &u,
-            Mode::Ds,
-            &mut check,
-            &mut ws,
-            &mut traj,
-        );
+        task.ds
+            .rollout_into(task.reach(&u, Mode::Ds), &mut check, &mut ws, &mut traj);
     }
-    let blocked = traj.blocked.iter().filter(|&&b| b).count();
+    let blocked = traj.blocked_steps();
     println!(
         "blocked rollout ({blocked} of {} steps blocked): {:.1} us",
         n - 1,

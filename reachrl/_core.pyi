@@ -3,29 +3,33 @@
 The typed, documented API is the Python package (``reachrl.DynamicalSystem``,
 ``reachrl.Robot``, ``reachrl.Scene``, ``reachrl.learn`` ...); these are the
 thin bindings it wraps. Every function raises ``ValueError`` (or its subclass
-``URDFError``) on bad input.
+``URDFError``) on bad input. ``python -m mypy.stubtest reachrl._core`` checks
+this file against the built extension.
 """
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 F64 = NDArray[np.float64]
+Contact = Literal["slide", "freeze"]
+RolloutMode = Literal["ds", "modulation"]
+RewardKind = Literal["reach", "forbidden"]
 
 class URDFError(ValueError): ...
 
 class DynamicalSystem:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         alpha: float,
         beta: float,
         dt: float,
         duration: float,
         lower: list[float],
         upper: list[float],
-        contact: str = "slide",
-    ) -> None: ...
+        contact: Contact,
+    ) -> DynamicalSystem: ...
     @property
     def n_samples(self) -> int: ...
     @property
@@ -35,7 +39,7 @@ class DynamicalSystem:
         start: F64,
         goal: F64,
         modulation: F64,
-        mode: str = "ds",
+        mode: RolloutMode,
         robot: Robot | None = None,
         scene: Scene | None = None,
     ) -> tuple[F64, F64, NDArray[np.bool_]]: ...
@@ -44,7 +48,7 @@ class DynamicalSystem:
         starts: F64,
         goals: F64,
         modulations: F64,
-        mode: str = "ds",
+        mode: RolloutMode,
         robot: Robot | None = None,
         scene: Scene | None = None,
     ) -> tuple[F64, NDArray[np.bool_]]: ...
@@ -55,7 +59,7 @@ class Robot:
         text: str,
         base_link: str | None = None,
         tip_link: str | None = None,
-        tip_offset: list[float] = ...,
+        tip_offset: tuple[float, float, float] = ...,
         ignore_meshes: bool = False,
     ) -> Robot: ...
     @staticmethod
@@ -77,7 +81,7 @@ class Robot:
     @property
     def upper(self) -> list[float]: ...
     @property
-    def tip_offset(self) -> list[float]: ...
+    def tip_offset(self) -> tuple[float, float, float]: ...
     def fk(self, q: F64) -> F64: ...
     def link_poses(self, q: F64) -> F64: ...
     def hand_positions(self, qs: F64) -> F64: ...
@@ -86,20 +90,20 @@ class Robot:
         self,
         target: tuple[float, float, float],
         q0: F64,
-        tolerance: float = 1e-5,
-        max_iterations: int = 200,
-        damping: float = 1e-3,
-        restarts: int = 16,
+        tolerance: float,
+        max_iterations: int,
+        damping: float,
+        restarts: int,
     ) -> tuple[F64, bool, float, int]: ...
     def ik_posture(
         self,
         target: tuple[float, float, float],
         q0: F64,
         rest: F64,
-        gain: float = 0.2,
-        tolerance: float = 1e-6,
-        max_iterations: int = 500,
-        damping: float = 1e-3,
+        gain: float,
+        tolerance: float,
+        max_iterations: int,
+        damping: float,
     ) -> tuple[F64, bool, float, int]: ...
     def in_collision(self, qs: F64, scene: Scene) -> NDArray[np.bool_]: ...
     def distance(self, qs: F64, scene: Scene) -> F64: ...
@@ -109,34 +113,34 @@ class Robot:
 BodySpec = tuple[str, str, list[float], tuple[float, float, float], tuple[float, float, float]]
 
 class Scene:
-    def __init__(self, obstacles: list[BodySpec], forbidden: list[BodySpec]) -> None: ...
+    def __new__(cls, obstacles: list[BodySpec], forbidden: list[BodySpec]) -> Scene: ...
     def in_forbidden(self, point: tuple[float, float, float]) -> bool: ...
 
 class NacConfig:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
-        exploration: str,
-        step: str,
-        critic: str,
-        mode: str,
-        stop: str,
+        exploration: Literal["episode", "step"],
+        step: Literal["fisher", "plain"],
+        critic: Literal["component", "joint"],
+        mode: Literal["ds+rl", "rl"],
+        stop: Literal["distance", "convergence"],
         sigma_scale: float,
         alpha_learn: float,
         step_decay: float,
         beta_f: float,
-        window: int,
+        h: int,
         epsilon: float,
         d: float,
         max_trials: int,
         gamma_d: float,
-        conv_window: int,
-        conv_epsilon: float,
-    ) -> None: ...
+        h_r: int,
+        epsilon_r: float,
+    ) -> NacConfig: ...
 
 class Task:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         ds: DynamicalSystem,
         robot: Robot | None,
         scene: Scene | None,
@@ -147,19 +151,60 @@ class Task:
         component_cov: F64,
         start: list[float],
         goal: list[float],
-        reward: str,
-        c1: float,
-        c2: float,
-        c3: float,
-    ) -> None: ...
+        reward: RewardKind,
+        weights: tuple[float, float, float] | list[float],
+    ) -> Task: ...
     def probe_trial(self, config: NacConfig, normals: F64) -> tuple[F64, float, list[F64]]: ...
 
-def learn(task: Task, config: NacConfig, seed: int, learner: int = 0) -> dict[str, Any]: ...
+class LearningResult:
+    @property
+    def success(self) -> bool: ...
+    @property
+    def trials(self) -> int: ...
+    @property
+    def updates(self) -> int: ...
+    @property
+    def rewards(self) -> F64: ...
+    @property
+    def evaluation_trials(self) -> NDArray[np.int64]: ...
+    @property
+    def evaluation_rewards(self) -> F64: ...
+    @property
+    def means(self) -> F64: ...
+    @property
+    def ds_positions(self) -> F64: ...
+    @property
+    def ds_velocities(self) -> F64: ...
+    @property
+    def ds_blocked(self) -> NDArray[np.bool_]: ...
+    @property
+    def modulation_positions(self) -> F64: ...
+    @property
+    def modulation_velocities(self) -> F64: ...
+    @property
+    def modulation_blocked(self) -> NDArray[np.bool_]: ...
+    @property
+    def ds_hand(self) -> F64 | None: ...
+    @property
+    def modulation_hand(self) -> F64 | None: ...
+    @property
+    def ds_distance(self) -> float: ...
+    @property
+    def modulation_distance(self) -> float: ...
+    @property
+    def wall_time(self) -> float: ...
+
+def learn(task: Task, config: NacConfig, seed: int, learner: int) -> LearningResult: ...
 
 class BatchRun:
-    def __init__(
-        self, tasks: list[Task], configs: list[NacConfig], seeds: list[int], learners: list[int], threads: int | None = None
-    ) -> None: ...
+    def __new__(
+        cls,
+        tasks: list[Task],
+        configs: list[NacConfig],
+        seeds: list[int],
+        learners: list[int],
+        threads: int | None = None,
+    ) -> BatchRun: ...
     def __len__(self) -> int: ...
     @property
     def trials_done(self) -> int: ...
@@ -168,8 +213,10 @@ class BatchRun:
     def is_done(self) -> bool: ...
     def wait(self, timeout: float) -> bool: ...
     def cancel(self) -> None: ...
-    def take_finished(self) -> list[tuple[int, dict[str, Any]]]: ...
-    def join(self) -> list[tuple[int, dict[str, Any]]]: ...
+    def take_finished(self) -> list[tuple[int, LearningResult]]: ...
+    def join(self) -> list[tuple[int, LearningResult]]: ...
 
 def gamma(t: float, duration: float) -> float: ...
 def joint_limit_factor(q: float, qmin: float, qmax: float) -> float: ...
+def defaults() -> dict[str, dict[str, Any]]: ...
+def options() -> dict[str, list[str]]: ...

@@ -7,7 +7,7 @@ default. Each task's defaults ship with the package
 
     [demonstrations]   # the synthetic demonstrations and their GMM
     [ds]               # the dynamical system (eq 8-14)
-    [nac]              # the learner: every NACConfig field (SPEC 4)
+    [nac]              # the learner: every NACConfig field
     [experiment]       # runs per point, sweep sizes
 """
 
@@ -21,6 +21,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
+from ._defaults import DEFAULTS, OPTIONS
+from .gmr import REG_COVAR
 from .nac import NACConfig
 
 TaskName = Literal["box", "chess"]
@@ -69,15 +71,15 @@ def _positive(section: str, obj: Any, *names: str) -> None:
 
 @dataclass(frozen=True)
 class DemoConfig:
-    """Synthetic demonstrations (SPEC 7) and the GMM fitted to them."""
+    """Synthetic demonstrations of the paper's tasks and the GMM fitted to them."""
 
-    count: int = 26
+    count: int = 26  # the paper recorded 26 kinesthetic demonstrations
     seed: int = 0
-    dt: float = 0.02
-    duration: float = 2.0
-    duration_jitter: float = 0.1
-    n_components: int = 6
-    reg_covar: float = 1e-5
+    dt: float = DEFAULTS["ds"]["dt"]
+    duration: float = DEFAULTS["ds"]["duration"]
+    duration_jitter: float = 0.1  # relative spread of the durations
+    n_components: int = 6  # K; 4 and 8 were worse on the box task
+    reg_covar: float = REG_COVAR
 
     def __post_init__(self) -> None:
         _positive("demonstrations", self, "dt", "duration")
@@ -95,16 +97,16 @@ class DemoConfig:
 
 @dataclass(frozen=True)
 class DSConfig:
-    """The dynamical system's rates (1/s) and contact model (SPEC 3)."""
+    """The dynamical system's rates (1/s) and contact model (eq 8-14)."""
 
-    alpha: float = 16.0
-    beta: float = 4.0
-    contact: str = "slide"
+    alpha: float = DEFAULTS["ds"]["alpha"]
+    beta: float = DEFAULTS["ds"]["beta"]
+    contact: str = DEFAULTS["ds"]["contact"]
 
     def __post_init__(self) -> None:
         _positive("ds", self, "alpha", "beta")
-        if self.contact not in ("slide", "freeze"):
-            raise ConfigError(f"[ds] contact must be 'slide' or 'freeze', got {self.contact!r}")
+        if self.contact not in OPTIONS["contact"]:
+            raise ConfigError(f"[ds] contact must be one of {OPTIONS['contact']}, got {self.contact!r}")
 
 
 @dataclass(frozen=True)

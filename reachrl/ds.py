@@ -1,4 +1,4 @@
-"""The modulated dynamical system of the paper (section 2.2, eq 8-14; SPEC 3).
+"""The modulated dynamical system of the paper (section 2.2, eq 8-14).
 
 The computation runs in the Rust core (``reachrl._core``); this module holds
 the typed, documented Python face of it.
@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._arrays import Float, as_array
+from ._defaults import DEFAULTS
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -21,6 +22,8 @@ if TYPE_CHECKING:
 
 Mode = Literal["ds", "modulation"]
 ContactModel = Literal["slide", "freeze"]
+
+_DS = DEFAULTS["ds"]
 
 
 def gamma(t: float, duration: float) -> float:
@@ -71,7 +74,7 @@ class Trajectory:
 
     @property
     def final_distance(self) -> float:
-        """Joint-space Euclidean distance from ``xs_T`` to the goal (SPEC 3)."""
+        """Joint-space Euclidean distance from ``xs_T`` to the goal."""
         return float(np.linalg.norm(self.positions[-1] - self.goal))
 
 
@@ -83,7 +86,7 @@ class DynamicalSystem:
     alpha, beta : float
         Attractor rates in 1/s (eq 8); ``alpha = 4 beta`` is critically damped.
         The defaults (16, 4) are the weakest such pair that converges within
-        the movement for the shipped tasks (SPEC 4).
+        the movement for the shipped tasks.
     dt : float
         Time step in seconds.
     duration : float
@@ -94,7 +97,8 @@ class DynamicalSystem:
         takes the limits of ``robot`` if given, else means unlimited (then
         ``L = 1``), which needs ``dof``.
     contact : {"slide", "freeze"}
-        What a blocked step does (SPEC 3); only matters with obstacles.
+        What a blocked step does: ``slide`` moves the largest free subset of
+        the joints, ``freeze`` stops the arm; only matters with obstacles.
     dof : int, optional
         Number of joints when neither ``joint_limits`` nor ``robot`` is given.
     robot : Robot, optional
@@ -103,12 +107,12 @@ class DynamicalSystem:
 
     def __init__(
         self,
-        alpha: float = 16.0,
-        beta: float = 4.0,
-        dt: float = 0.02,
-        duration: float = 2.0,
+        alpha: float = _DS["alpha"],
+        beta: float = _DS["beta"],
+        dt: float = _DS["dt"],
+        duration: float = _DS["duration"],
         joint_limits: ArrayLike | None = None,
-        contact: ContactModel = "slide",
+        contact: ContactModel = _DS["contact"],
         dof: int | None = None,
         robot: "Robot | None" = None,
     ) -> None:

@@ -1,4 +1,4 @@
-"""The paper's experiments (section 3; SPEC 7), each a function that runs
+"""The paper's experiments (section 3), each a function that runs
 its learners, writes its results and draws its figures.
 
 Every learner's result is written to its own file under ``OUT/runs/`` as it
@@ -53,21 +53,8 @@ class RunStore:
         return self.path(key).is_file()
 
     def save(self, key: str, result: LearningResult) -> None:
-        write_npz(
-            self.path(key),
-            success=np.array(result.success),
-            trials=np.array(result.trials),
-            updates=np.array(result.updates),
-            wall_time=np.array(result.wall_time),
-            rewards=result.rewards,
-            evaluation_trials=result.evaluation_trials,
-            evaluation_rewards=result.evaluation_rewards,
-            means=result.means,
-            ds_hand=result.ds_hand,
-            modulation_hand=result.modulation_hand,
-            ds_distance=np.array(result.ds_trajectory.final_distance),
-            modulation_distance=np.array(result.modulation_trajectory.final_distance),
-        )
+        """Store every field of ``result`` (atomically)."""
+        result.save(self.path(key))
 
     def load(self, key: str) -> dict[str, np.ndarray]:
         with np.load(self.path(key)) as z:
@@ -89,7 +76,7 @@ def run_jobs(
         learn_many(
             [j.task for j in pending],
             [j.config for j in pending],
-            seeds=[seed] * len(pending),
+            seed=seed,
             learners=[j.learner for j in pending],
             threads=threads,
             progress=progress,

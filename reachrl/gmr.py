@@ -1,5 +1,5 @@
 """Gaussian mixture model of ``[t, joint velocities]`` and Gaussian mixture
-regression (paper section 2.1, eq 1-7; SPEC section 2).
+regression (paper section 2.1, eq 1-7).
 
 EM is scikit-learn's ``GaussianMixture``; this module adds the paper's
 deterministic initialisation, the regression of velocity on time, and the
@@ -18,22 +18,21 @@ from typing import Iterable, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import logsumexp
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.mixture import GaussianMixture
 
 from ._arrays import Float, as_array
 from .demos import Demonstrations
 from .results import write_npz
 
 FORMAT_VERSION = 1
+#: The default floor added to every covariance's diagonal by EM.
+REG_COVAR = 1e-6
 Init = Literal["time-bins", "kmeans"]
 CovarianceForm = Literal["paper", "exact"]
 
 
 @dataclass(frozen=True)
 class ModulationBasis:
-    """The tables GMR hands to the Rust core (SPEC 2), for N time samples,
+    """The tables GMR hands to the Rust core, for N time samples,
     K components and s joints.
 
     Attributes
@@ -85,7 +84,7 @@ class GMR:
         self,
         n_components: int = 6,
         init: Init = "time-bins",
-        reg_covar: float = 1e-6,
+        reg_covar: float = REG_COVAR,
         random_state: int = 0,
         max_iter: int = 500,
         tol: float = 1e-6,
@@ -153,6 +152,10 @@ class GMR:
             max_iter=self.max_iter,
             tol=self.tol,
         )
+        # scikit-learn is imported here, not at module load: it costs ~0.6 s.
+        from sklearn.exceptions import ConvergenceWarning
+        from sklearn.mixture import GaussianMixture
+
         if self.init == "time-bins":
             weights, means, precisions = self._time_bins(X)
             gm = GaussianMixture(weights_init=weights, means_init=means, precisions_init=precisions, **kw)
@@ -252,6 +255,8 @@ class GMR:
         self._check()
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         comp = np.stack([_log_gauss(X, self.means[k], self.covariances[k]) for k in range(self.n_components)], axis=1)
+        from scipy.special import logsumexp
+
         return logsumexp(comp + np.log(self.priors), axis=1)
 
     def _conditioning(self):
@@ -274,6 +279,8 @@ class GMR:
         logp = np.log(self.priors)[None, :] - 0.5 * (
             np.log(2 * np.pi * s_t)[None, :] + (t[:, None] - mu_t[None, :]) ** 2 / s_t[None, :]
         )
+        from scipy.special import logsumexp
+
         return np.exp(logp - logsumexp(logp, axis=1, keepdims=True))
 
     def predict(self, t: ArrayLike, covariance: CovarianceForm = "paper") -> tuple[Float, Float]:
@@ -297,7 +304,7 @@ class GMR:
 
     def modulation_basis(self, t: ArrayLike) -> ModulationBasis:
         """The tables ``h (N,K)``, ``c (N,K,s)``, ``Sigma (N,s,s)`` (eq 7) and
-        ``mu (K,s)`` of SPEC section 2, plus the components' conditional
+        ``mu (K,s)``, plus the components' conditional
         covariances ``S_k (K,s,s)`` that the episodic exploration uses."""
         self._check()
         t = as_array(np.atleast_1d(t), "t", (None,))

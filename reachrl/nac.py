@@ -1,5 +1,5 @@
 """The episodic Natural Actor-Critic over the GMM means (paper section 2.3,
-eq 15-32; SPEC sections 4 and 6), run by the Rust core.
+eq 15-32), run by the Rust core.
 
 :class:`NACConfig` holds every constant of the learner, :class:`Task` one
 learning problem, :func:`learn` runs one learner and :func:`learn_many` a
@@ -9,31 +9,43 @@ batch in parallel with the GIL released.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any, Callable, Literal, Sequence
+from dataclasses import asdict, dataclass, fields, replace
+import os
+from pathlib import Path
+from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._defaults import DEFAULTS, OPTIONS
 from ._arrays import Float, as_array
-from .ds import DynamicalSystem, Trajectory
+from .ds import DynamicalSystem, Mode as RolloutMode, Trajectory
 from .gmr import ModulationBasis
+from .results import write_npz
 from .robot import Robot
 from .scene import Scene
 
 RewardKind = Literal["reach", "forbidden"]
+ExplorationKind = Literal["episode", "step"]
+StepRule = Literal["fisher", "plain"]
+CriticKind = Literal["component", "joint"]
+LearnMode = Literal["ds+rl", "rl"]
+StopRule = Literal["distance", "convergence"]
 
-#: Reward weights of each task kind when the config leaves them unset (SPEC 4).
-DEFAULT_WEIGHTS: dict[str, tuple[float, float, float]] = {
-    "reach": (1.0, 100.0, 0.0),
-    "forbidden": (1.0, 1000.0, 1000.0),
-}
+_NAC = DEFAULTS["nac"]
+
+#: The type each field of :class:`NACConfig` must have (bool is never a number).
+_INTEGER_FIELDS = ("h", "max_trials", "h_r")
+_OPTION_FIELDS = ("exploration", "step", "critic", "mode", "stop")
 
 
 @dataclass(frozen=True)
 class NACConfig:
-    """Every constant of the learner (SPEC section 4), with its default.
+    """Every constant of the learner, with its default.
+
+    The defaults come from the Rust core (the one source); ``docs/design.md``
+    gives the reasons for each.
 
     Attributes
     ----------
@@ -85,61 +97,52 @@ class NACConfig:
         kind's default (reach: 1, 100; forbidden: 1, 1000, 1000).
     """
 
-    exploration: Literal["episode", "step"] = "episode"
-    step: Literal["fisher", "plain"] = "fisher"
-    critic: Literal["component", "joint"] = "component"
-    mode: Literal["ds+rl", "rl"] = "ds+rl"
-    stop: Literal["distance", "convergence"] = "distance"
-    sigma_scale: float = 1.0
-    alpha_learn: float = 8.0
-    step_decay: float = 100.0
-    beta_f: float = 0.01
-    h: int = 5
-    epsilon: float = 0.1
-    d: float = 0.05
-    max_trials: int = 10_000
-    gamma_d: float = 1.0
-    h_r: int = 20
-    epsilon_r: float = 5.0
+    exploration: ExplorationKind = _NAC["exploration"]
+    step: StepRule = _NAC["step"]
+    critic: CriticKind = _NAC["critic"]
+    mode: LearnMode = _NAC["mode"]
+    stop: StopRule = _NAC["stop"]
+    sigma_scale: float = _NAC["sigma_scale"]
+    alpha_learn: float = _NAC["alpha_learn"]
+    step_decay: float = _NAC["step_decay"]
+    beta_f: float = _NAC["beta_f"]
+    h: int = _NAC["h"]
+    epsilon: float = _NAC["epsilon"]
+    d: float = _NAC["d"]
+    max_trials: int = _NAC["max_trials"]
+    gamma_d: float = _NAC["gamma_d"]
+    h_r: int = _NAC["h_r"]
+    epsilon_r: float = _NAC["epsilon_r"]
     c1: float | None = None
     c2: float | None = None
     c3: float | None = None
 
     def __post_init__(self) -> None:
-        choices = {
-            "exploration": ("episode", "step"),
-            "step": ("fisher", "plain"),
-            "critic": ("component", "joint"),
-            "mode": ("ds+rl", "rl"),
-            "stop": ("distance", "convergence"),
-        }
-        for name, options in choices.items():
-            if getattr(self, name) not in options:
-                raise ValueError(f"NACConfig.{name} must be one of {options}, got {getattr(self, name)!r}")
-        for name in ("h", "max_trials", "h_r"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"NACConfig.{name} must be a positive integer, got {v!r}")
-        for name in ["sigma_scale", "alpha_learn", "epsilon", "d", "epsilon_r"]:
-            v = getattr(self, name)
-            if not _is_number(v) or not (math.isfinite(v) and v > 0):
-                raise ValueError(f"NACConfig.{name} must be a positive number, got {v!r}")
-        if not _is_number(self.step_decay) or not self.step_decay > 0:
-            raise ValueError(f"NACConfig.step_decay must be positive (inf: constant step), got {self.step_decay!r}")
-        for name in ("beta_f", "gamma_d"):
-            v = getattr(self, name)
-            if not _is_number(v) or not (0 < v <= 1):
-                raise ValueError(f"NACConfig.{name} must lie in (0, 1], got {v!r}")
-        for name in ("c1", "c2", "c3"):
-            v = getattr(self, name)
-            if v is not None and (not _is_number(v) or not (math.isfinite(v) and v >= 0)):
-                raise ValueError(f"NACConfig.{name} must be a non-negative number or None, got {v!r}")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in _OPTION_FIELDS:
+                if not isinstance(v, str):
+                    raise ValueError(f"NACConfig.{f.name} must be one of {OPTIONS[f.name]}, got {v!r}")
+            elif f.name in _INTEGER_FIELDS:
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                    raise ValueError(f"NACConfig.{f.name} must be a positive integer, got {v!r}")
+            elif f.name in ("c1", "c2", "c3"):
+                if v is not None and (not _is_number(v) or not (math.isfinite(v) and v >= 0)):
+                    raise ValueError(f"NACConfig.{f.name} must be a non-negative number or None, got {v!r}")
+            elif not _is_number(v):
+                raise ValueError(f"NACConfig.{f.name} must be a number, got {v!r}")
+        try:
+            core = self._make_core()
+        except ValueError as exc:
+            raise ValueError(f"NACConfig.{exc}") from None
+        object.__setattr__(self, "_native", core)
 
     def replace(self, **changes: Any) -> "NACConfig":
         """A copy with some fields changed (validated)."""
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields as a plain dict (for TOML, JSON and :meth:`from_dict`)."""
         return asdict(self)
 
     @classmethod
@@ -153,10 +156,15 @@ class NACConfig:
 
     def weights(self, reward: RewardKind) -> tuple[float, float, float]:
         """Reward weights (c1, c2, c3) for a task of kind ``reward``."""
-        default = DEFAULT_WEIGHTS[reward]
-        return tuple(default[i] if v is None else float(v) for i, v in enumerate((self.c1, self.c2, self.c3)))  # type: ignore[return-value]
+        default = DEFAULTS["reward"][reward]
+        c = (self.c1, self.c2, self.c3)
+        return (
+            float(default[0] if c[0] is None else c[0]),
+            float(default[1] if c[1] is None else c[1]),
+            float(default[2] if c[2] is None else c[2]),
+        )
 
-    def _core(self) -> "_core.NacConfig":
+    def _make_core(self) -> "_core.NacConfig":
         return _core.NacConfig(
             exploration=self.exploration,
             step=self.step,
@@ -167,21 +175,25 @@ class NACConfig:
             alpha_learn=float(self.alpha_learn),
             step_decay=float(self.step_decay),
             beta_f=float(self.beta_f),
-            window=int(self.h),
+            h=int(self.h),
             epsilon=float(self.epsilon),
             d=float(self.d),
             max_trials=int(self.max_trials),
             gamma_d=float(self.gamma_d),
-            conv_window=int(self.h_r),
-            conv_epsilon=float(self.epsilon_r),
+            h_r=int(self.h_r),
+            epsilon_r=float(self.epsilon_r),
         )
+
+    def _core(self) -> "_core.NacConfig":
+        native: _core.NacConfig = self.__dict__["_native"]
+        return native
 
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Task:
     """One learning problem: reach ``goal`` from ``start`` with the
     dynamical system ``ds`` modulated by the GMR tables ``basis``, the arm
@@ -190,73 +202,122 @@ class Task:
     ``reward`` is ``"reach"`` (eq 16, the box task) or ``"forbidden"`` (eq 33,
     the chess task: the hand must stay out of the scene's forbidden volumes).
     ``basis`` must have ``ds.n_samples`` rows (sample it at ``ds.times``).
+
+    A task is immutable: it keeps read-only float64 copies of the arrays it
+    is given, so the problem a learner solves is always the one its fields
+    show. Build a new task (``dataclasses.replace(task, scene=...)``) to
+    change one.
     """
 
     basis: ModulationBasis
-    start: ArrayLike
-    goal: ArrayLike
+    start: Float
+    goal: Float
     ds: DynamicalSystem
     robot: Robot | None = None
     scene: Scene | None = None
     reward: RewardKind = "reach"
     name: str = "task"
-    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.reward not in DEFAULT_WEIGHTS:
-            raise ValueError(f"Task.reward must be 'reach' or 'forbidden', got {self.reward!r}")
+        if self.reward not in OPTIONS["reward"]:
+            raise ValueError(f"Task.reward must be one of {OPTIONS['reward']}, got {self.reward!r}")
         s = self.ds.dof
-        self.start = as_array(self.start, "start", (s,))
-        self.goal = as_array(self.goal, "goal", (s,))
-        if self.basis.h.shape[0] != self.ds.n_samples:
+        object.__setattr__(self, "start", _frozen(as_array(self.start, "start", (s,))))
+        object.__setattr__(self, "goal", _frozen(as_array(self.goal, "goal", (s,))))
+        b = self.basis
+        frozen = ModulationBasis(*(_frozen(np.array(getattr(b, f.name), dtype=np.float64)) for f in fields(b)))
+        object.__setattr__(self, "basis", frozen)
+        if frozen.h.shape[0] != self.ds.n_samples:
             raise ValueError(
-                f"basis has {self.basis.h.shape[0]} rows but the dynamical system needs N = {self.ds.n_samples} "
+                f"basis has {frozen.h.shape[0]} rows but the dynamical system needs N = {self.ds.n_samples} "
                 "(build it with gmr.modulation_basis(ds.times))"
             )
+        object.__setattr__(self, "_natives", {})
 
     def _core(self, config: NACConfig) -> "_core.Task":
+        """The core's task for ``config``'s reward weights (built once per weights)."""
         key = config.weights(self.reward)
-        if key not in self._cache:
+        natives: dict[tuple[float, float, float], _core.Task] = self.__dict__["_natives"]
+        if key not in natives:
             b = self.basis
-            self._cache[key] = _core.Task(
+            natives[key] = _core.Task(
                 self.ds._core,
                 None if self.robot is None else self.robot._core,
                 None if self.scene is None else self.scene._core,
-                np.ascontiguousarray(b.h),
-                np.ascontiguousarray(b.c),
-                np.ascontiguousarray(b.sigma),
-                np.ascontiguousarray(b.mu),
-                np.ascontiguousarray(b.component_cov),
-                list(map(float, self.start)),
-                list(map(float, self.goal)),
+                b.h,
+                b.c,
+                b.sigma,
+                b.mu,
+                b.component_cov,
+                self.start.tolist(),
+                self.goal.tolist(),
                 self.reward,
-                *key,
+                list(key),
             )
-        return self._cache[key]
+        return natives[key]
 
     def modulation(self, means: ArrayLike | None = None) -> Float:
-        """The modulation ``xi_dot_m`` of ``means`` (default: the demonstrated ones)."""
+        """The modulation ``xi_dot_m`` of ``means`` (default: the demonstrated ones).
+
+        Returns
+        -------
+        (N, s) array
+        """
         return self.basis.modulation(means)
 
-    def rollout(self, means: ArrayLike | None = None, mode: Literal["ds", "modulation"] = "ds") -> Trajectory:
-        """A deterministic rollout of the task with ``means`` (default: demonstrated)."""
+    def rollout(self, means: ArrayLike | None = None, mode: RolloutMode = "ds") -> Trajectory:
+        """A deterministic rollout of the task with ``means`` (default: demonstrated).
+
+        Returns
+        -------
+        Trajectory
+        """
         return self.ds.rollout(self.start, self.goal, self.modulation(means), mode=mode, robot=self.robot, scene=self.scene)
 
 
-@dataclass(frozen=True)
-class LearningResult:
-    """What one learner reports (SPEC 6).
+def _frozen(a: Float) -> Float:
+    a = np.array(a, dtype=np.float64, order="C")
+    a.flags.writeable = False
+    return a
 
-    ``trials`` counts rollouts evaluated: 1 when the demonstrated means
-    succeed at once (then ``updates == 0``), otherwise 1 + the noisy trials.
-    ``updates`` counts the trials after which a mean moved (each followed by a
-    success test). ``rewards[q]`` is the reward of trial q + 1 (trial 1: the
-    noiseless demonstrated command). ``evaluation_trials`` and
-    ``evaluation_rewards`` hold the noise-free reward of the means at trial 1
-    and, with the convergence stop, after every update. The trajectories are
-    the final means'
-    dynamical-system and modulation-only rollouts; ``*_hand`` their hand
-    points (None without a robot).
+
+#: Version of the file :meth:`LearningResult.save` writes.
+RESULT_FORMAT = 1
+
+
+@dataclass(frozen=True, eq=False)
+class LearningResult:
+    """What one learner reports.
+
+    Attributes
+    ----------
+    success : bool
+        Whether the last success test passed.
+    trials : int
+        Rollouts evaluated: 1 when the demonstrated means succeed at once
+        (then ``updates == 0``), otherwise 1 + the noisy trials.
+    updates : int
+        Trials after which a mean moved (each followed by a success test).
+    rewards : (trials,) array
+        ``rewards[q]`` is the reward of trial q + 1 (trial 1: the noiseless
+        demonstrated command).
+    evaluation_trials, evaluation_rewards : arrays
+        The noise-free reward of the means at trial 1 and, with the
+        convergence stop, after every update (and at a distance stop's success).
+    means : (K, s) array
+        The learned GMM means.
+    ds_trajectory, modulation_trajectory : Trajectory
+        The final means' dynamical-system and modulation-only rollouts, with
+        the core's velocities and per-step blocked flags.
+    ds_hand, modulation_hand : (N, 3) arrays or None
+        Their hand points (None without a robot).
+    ds_distance, modulation_distance : float
+        Joint-space distance of each final rollout's end to the goal.
+    wall_time : float
+        Seconds the learner ran.
+    seed, learner : int
+        The random streams' seed and learner index: with the task and the
+        config they determine the result bit for bit.
     """
 
     success: bool
@@ -270,33 +331,117 @@ class LearningResult:
     modulation_trajectory: Trajectory
     ds_hand: Float | None
     modulation_hand: Float | None
+    ds_distance: float
+    modulation_distance: float
     wall_time: float
     seed: int
     learner: int
 
     @classmethod
-    def _from_core(cls, d: dict, task: Task, seed: int, learner: int) -> "LearningResult":
-        def traj(prefix: str) -> Trajectory:
-            pos = d[f"{prefix}_positions"]
-            vel = np.vstack([np.zeros((1, pos.shape[1])), np.diff(pos, axis=0) / task.ds.dt])
-            return Trajectory(task.ds.times, pos, vel, d[f"{prefix}_blocked"], np.asarray(task.goal))
-
+    def _from_core(cls, r: "_core.LearningResult", task: Task, seed: int, learner: int) -> "LearningResult":
+        times, goal = task.ds.times, task.goal
         return cls(
-            success=bool(d["success"]),
-            trials=int(d["trials"]),
-            updates=int(d["updates"]),
-            rewards=d["rewards"],
-            evaluation_trials=d["evaluation_trials"].astype(np.int64),
-            evaluation_rewards=d["evaluation_rewards"],
-            means=d["means"],
-            ds_trajectory=traj("ds"),
-            modulation_trajectory=traj("modulation"),
-            ds_hand=d["ds_hand"],
-            modulation_hand=d["modulation_hand"],
-            wall_time=float(d["wall_time"]),
+            success=bool(r.success),
+            trials=int(r.trials),
+            updates=int(r.updates),
+            rewards=r.rewards,
+            evaluation_trials=r.evaluation_trials,
+            evaluation_rewards=r.evaluation_rewards,
+            means=r.means,
+            ds_trajectory=Trajectory(times, r.ds_positions, r.ds_velocities, r.ds_blocked, goal),
+            modulation_trajectory=Trajectory(times, r.modulation_positions, r.modulation_velocities, r.modulation_blocked, goal),
+            ds_hand=r.ds_hand,
+            modulation_hand=r.modulation_hand,
+            ds_distance=float(r.ds_distance),
+            modulation_distance=float(r.modulation_distance),
+            wall_time=float(r.wall_time),
             seed=int(seed),
             learner=int(learner),
         )
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Every field as named arrays (what :meth:`save` writes).
+
+        Returns
+        -------
+        dict of str to ndarray
+        """
+        out: dict[str, np.ndarray] = {"format_version": np.array(RESULT_FORMAT)}
+        for name in ("success", "trials", "updates", "ds_distance", "modulation_distance", "wall_time", "seed", "learner"):
+            out[name] = np.array(getattr(self, name))
+        for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means"):
+            out[name] = getattr(self, name)
+        out["times"] = self.ds_trajectory.times
+        out["goal"] = self.ds_trajectory.goal
+        for prefix, traj, hand in (
+            ("ds", self.ds_trajectory, self.ds_hand),
+            ("modulation", self.modulation_trajectory, self.modulation_hand),
+        ):
+            out[f"{prefix}_positions"] = traj.positions
+            out[f"{prefix}_velocities"] = traj.velocities
+            out[f"{prefix}_blocked"] = traj.blocked
+            out[f"{prefix}_hand"] = np.zeros((0, 3)) if hand is None else hand
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> "LearningResult":
+        """The result :meth:`to_arrays` described.
+
+        Returns
+        -------
+        LearningResult
+        """
+        version = int(arrays["format_version"]) if "format_version" in arrays else None
+        if version != RESULT_FORMAT:
+            raise ValueError(f"learning result of format version {version}; this reachrl reads version {RESULT_FORMAT}")
+        times, goal = np.asarray(arrays["times"]), np.asarray(arrays["goal"])
+
+        def traj(prefix: str) -> Trajectory:
+            return Trajectory(times, arrays[f"{prefix}_positions"], arrays[f"{prefix}_velocities"], arrays[f"{prefix}_blocked"], goal)
+
+        def hand(prefix: str) -> Float | None:
+            h = np.asarray(arrays[f"{prefix}_hand"])
+            return None if h.size == 0 else h
+
+        return cls(
+            success=bool(arrays["success"]),
+            trials=int(arrays["trials"]),
+            updates=int(arrays["updates"]),
+            rewards=np.asarray(arrays["rewards"]),
+            evaluation_trials=np.asarray(arrays["evaluation_trials"]).astype(np.int64),
+            evaluation_rewards=np.asarray(arrays["evaluation_rewards"]),
+            means=np.asarray(arrays["means"]),
+            ds_trajectory=traj("ds"),
+            modulation_trajectory=traj("modulation"),
+            ds_hand=hand("ds"),
+            modulation_hand=hand("modulation"),
+            ds_distance=float(arrays["ds_distance"]),
+            modulation_distance=float(arrays["modulation_distance"]),
+            wall_time=float(arrays["wall_time"]),
+            seed=int(arrays["seed"]),
+            learner=int(arrays["learner"]),
+        )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result to a compressed ``.npz``, atomically.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        return write_npz(path, **self.to_arrays())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> "LearningResult":
+        """Read a result that :meth:`save` wrote.
+
+        Returns
+        -------
+        LearningResult
+        """
+        with np.load(path) as z:
+            return cls.from_arrays({k: z[k] for k in z.files})
 
 
 class Interrupted(KeyboardInterrupt):
@@ -315,70 +460,114 @@ def _seed(value: Any, name: str) -> int:
 
 
 def learn(task: Task, config: NACConfig | None = None, seed: int = 0, learner: int = 0) -> LearningResult:
-    """Run one learner on ``task`` (SPEC 4 and 6).
+    """Run one learner on ``task`` with the GIL released.
 
     Randomness comes from per-trial streams seeded by ``(seed, learner,
     trial)``: the same arguments give the same result bit for bit.
+
+    Returns
+    -------
+    LearningResult
     """
     config = NACConfig() if config is None else config
     if not isinstance(config, NACConfig):
         raise ValueError(f"config must be a NACConfig, got {type(config).__name__}")
+    if not isinstance(task, Task):
+        raise ValueError(f"task must be a reachrl.Task, got {type(task).__name__}")
     seed, learner = _seed(seed, "seed"), _seed(learner, "learner")
-    d = _core.learn(task._core(config), config._core(), seed, learner)
-    return LearningResult._from_core(d, task, seed, learner)
+    r = _core.learn(task._core(config), config._core(), seed, learner)
+    return LearningResult._from_core(r, task, seed, learner)
+
+
+def _per_learner(value: Any, n: int, kind: type, name: str) -> list[Any]:
+    """``value`` (one for all, or one per learner) as a list of ``n``."""
+    items = [value] * n if isinstance(value, kind) else list(value)
+    if len(items) != n:
+        raise ValueError(f"{name} has {len(items)} entries for {n} learners")
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise ValueError(f"{name}[{i}] must be a {kind.__name__}, got {type(item).__name__}")
+    return items
 
 
 def learn_many(
     tasks: Task | Sequence[Task],
     config: NACConfig | Sequence[NACConfig] | None = None,
-    seeds: Sequence[int] = (0,),
+    runs: int | None = None,
+    seed: int = 0,
+    *,
+    learners: Sequence[int] | None = None,
+    seeds: Sequence[int] | None = None,
+    allow_duplicates: bool = False,
     threads: int | None = None,
     progress: bool = True,
-    learners: Sequence[int] | None = None,
     description: str = "learners",
     on_result: Callable[[int, LearningResult], None] | None = None,
 ) -> list[LearningResult]:
     """Run many independent learners in parallel (rayon, GIL released).
 
-    ``tasks`` and ``config`` are one for all or one per learner; ``seeds``
-    has one seed per learner. ``learners`` (default: all 0) are the learner
-    indices of the random streams; results depend only on each learner's
-    ``(task, config, seed, learner)``, never on ``threads`` or on how a sweep
-    is split into calls. Results come back in input order; ``on_result(i,
-    result)`` is also called for each learner as it finishes (to save it at
-    once). With ``progress`` a tqdm bar shows learners finished and trials
-    run. Ctrl-C stops the batch and raises :class:`Interrupted` carrying the
-    finished learners' results.
+    The common call is ``learn_many(task, config, runs=8, seed=0)``: eight
+    learners of one task, learner indices 0..7 under one seed, so each
+    explores differently. ``tasks`` and ``config`` may also be one per
+    learner; then ``runs`` defaults to their length.
+
+    The advanced form names each learner's random streams: ``learners``
+    (learner indices) and ``seeds`` (one seed per learner, instead of
+    ``seed``). A result depends only on its ``(task, config, seed,
+    learner)``, never on ``threads`` or on how a sweep is split into calls.
+    Two learners with the same task, config, seed and learner index would
+    give identical results; that is refused unless ``allow_duplicates``.
+
+    Results come back in input order; ``on_result(i, result)`` is also
+    called for each learner as it finishes (to save it at once). With
+    ``progress`` a tqdm bar shows learners finished and trials run. Ctrl-C
+    stops the batch and raises :class:`Interrupted` carrying the finished
+    learners' results.
+
+    Returns
+    -------
+    list of LearningResult
     """
-    seeds = [_seed(s, "seeds[%d]" % i) for i, s in enumerate(seeds)]
-    n = len(seeds)
-    task_list = [tasks] * n if isinstance(tasks, Task) else list(tasks)
     config = NACConfig() if config is None else config
-    cfg_list = [config] * n if isinstance(config, NACConfig) else list(config)
-    ids = [0] * n if learners is None else [_seed(v, "learners[%d]" % i) for i, v in enumerate(learners)]
-    if not (len(task_list) == len(cfg_list) == len(ids) == n):
-        raise ValueError(
-            f"tasks ({len(task_list)}), configs ({len(cfg_list)}), learners ({len(ids)}) and seeds ({n}) must match"
-        )
-    if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
+    sizes = [len(x) for x in (tasks, config) if not isinstance(x, (Task, NACConfig))]
+    sizes += [len(x) for x in (learners, seeds) if x is not None]
+    if runs is not None:
+        sizes.append(_seed(runs, "runs"))
+    n = sizes[0] if sizes else 1
+    if any(m != n for m in sizes):
+        raise ValueError(f"runs, tasks, configs, learners and seeds disagree on the number of learners: {sizes}")
+    task_list = _per_learner(tasks, n, Task, "tasks")
+    cfg_list = _per_learner(config, n, NACConfig, "config")
+    ids = list(range(n)) if learners is None else [_seed(v, f"learners[{i}]") for i, v in enumerate(learners)]
+    seed_list = [_seed(seed, "seed")] * n if seeds is None else [_seed(v, f"seeds[{i}]") for i, v in enumerate(seeds)]
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    if not allow_duplicates:
+        seen: dict[tuple[int, NACConfig, int, int], int] = {}
+        for i, key in enumerate(zip(map(id, task_list), cfg_list, seed_list, ids)):
+            if key in seen:
+                raise ValueError(
+                    f"learners {seen[key]} and {i} have the same task, config, seed and learner index and would give "
+                    "identical results; give distinct learners= or seeds=, or allow_duplicates=True"
+                )
+            seen[key] = i
     if n == 0:
         return []
-    core_cfgs = {id(c): c._core() for c in cfg_list}
     run = _core.BatchRun(
         [t._core(c) for t, c in zip(task_list, cfg_list)],
-        [core_cfgs[id(c)] for c in cfg_list],
-        seeds,
+        [c._core() for c in cfg_list],
+        seed_list,
         ids,
         threads,
     )
     results: list[LearningResult | None] = [None] * n
 
-    def collect(pairs) -> None:
-        for i, d in pairs:
-            results[i] = LearningResult._from_core(d, task_list[i], seeds[i], ids[i])
+    def collect(pairs: list[tuple[int, _core.LearningResult]]) -> None:
+        for i, r in pairs:
+            result = LearningResult._from_core(r, task_list[i], seed_list[i], ids[i])
+            results[i] = result
             if on_result is not None:
-                on_result(i, results[i])
+                on_result(i, result)
 
     bar = None
     if progress:
@@ -404,4 +593,4 @@ def learn_many(
     finally:
         if bar is not None:
             bar.close()
-    return results  # type: ignore[return-value]  # every learner finished
+    return [r for r in results if r is not None]

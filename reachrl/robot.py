@@ -1,4 +1,4 @@
-"""A robot arm from URDF (SPEC section 5), computed by the Rust core:
+"""A robot arm from URDF, computed by the Rust core:
 forward kinematics, the hand's position Jacobian, damped least-squares IK
 and collision tests against a :class:`~reachrl.scene.Scene`."""
 
@@ -13,9 +13,13 @@ from numpy.typing import ArrayLike
 
 from . import _core
 from ._arrays import Float, as_array
+from ._defaults import DEFAULTS
 from .scene import Scene
 
 URDFError = _core.URDFError
+
+_IK = DEFAULTS["ik"]
+_IKP = DEFAULTS["ik_posture"]
 
 
 @dataclass(frozen=True)
@@ -157,10 +161,10 @@ class Robot:
         self,
         target: ArrayLike,
         q0: ArrayLike | None = None,
-        tolerance: float = 1e-5,
-        max_iterations: int = 200,
-        damping: float = 1e-3,
-        restarts: int = 16,
+        tolerance: float = _IK["tolerance"],
+        max_iterations: int = _IK["max_iterations"],
+        damping: float = _IK["damping"],
+        restarts: int = _IK["restarts"],
     ) -> IKResult:
         """Damped least-squares (Levenberg-Marquardt) IK of the hand point to
         ``target`` from ``q0`` (default: the middle of the limits), within the
@@ -182,10 +186,10 @@ class Robot:
         target: ArrayLike,
         q0: ArrayLike,
         rest: ArrayLike,
-        gain: float = 0.2,
-        tolerance: float = 1e-6,
-        max_iterations: int = 500,
-        damping: float = 1e-3,
+        gain: float = _IKP["gain"],
+        tolerance: float = _IKP["tolerance"],
+        max_iterations: int = _IKP["max_iterations"],
+        damping: float = _IKP["damping"],
     ) -> IKResult:
         """IK that resolves the arm's redundancy toward the posture ``rest``:
         resolved-rate steps ``dq = J+ e + (I - J+ J) gain (rest - q)`` from

@@ -1,4 +1,4 @@
-"""The world around the arm (SPEC section 5): blocking obstacles and
+"""The world around the arm: blocking obstacles and
 forbidden volumes, each a primitive with a pose in the robot's base frame.
 
 Cylinders and capsules run along their local z axis (the URDF convention);
@@ -108,6 +108,7 @@ class Scene:
 
     def __post_init__(self) -> None:
         for group in ("obstacles", "forbidden"):
+            object.__setattr__(self, group, tuple(getattr(self, group)))
             for item in getattr(self, group):
                 if not isinstance(item, (Box, Sphere, Cylinder, Capsule)):
                     raise ValueError(f"Scene {group} must be Box, Sphere, Cylinder or Capsule, got {type(item).__name__}")

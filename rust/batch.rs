@@ -1,4 +1,4 @@
-//! Many independent learners in parallel on a rayon pool (SPEC 1, "batch").
+//! Many independent learners in parallel on a rayon pool.
 //!
 //! Each job carries its own seed and learner index, so its result is the same
 //! whatever the thread count or the way jobs are split into batches. A batch
@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::error::{invalid, Error};
-use crate::nac::{Learner, LearnerResult, NacConfig, Task};
+use crate::nac::{Learner, LearningResult, NacConfig, Task};
 
 /// One learner to run.
 #[derive(Clone)]
@@ -28,7 +28,7 @@ pub struct Batch {
     trials_done: AtomicU64,
     learners_done: AtomicUsize,
     cancel: AtomicBool,
-    results: Mutex<Vec<Option<LearnerResult>>>,
+    results: Mutex<Vec<Option<LearningResult>>>,
     /// Indices of finished learners not yet taken, in finishing order.
     finished: Mutex<Vec<usize>>,
 }
@@ -122,7 +122,7 @@ impl Batch {
 
     /// Takes the results in input order (None for learners that did not
     /// finish or were already taken).
-    pub fn take_results(&self) -> Vec<Option<LearnerResult>> {
+    pub fn take_results(&self) -> Vec<Option<LearningResult>> {
         self.finished
             .lock()
             .unwrap_or_else(|p| p.into_inner())
@@ -132,7 +132,7 @@ impl Batch {
     }
 
     /// Takes the results finished since the last call, with their indices.
-    pub fn take_finished(&self) -> Vec<(usize, LearnerResult)> {
+    pub fn take_finished(&self) -> Vec<(usize, LearningResult)> {
         let indices = std::mem::take(&mut *self.finished.lock().unwrap_or_else(|p| p.into_inner()));
         let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
         indices
@@ -168,7 +168,7 @@ mod tests {
             .collect()
     }
 
-    fn run(jobs: Vec<Job>, threads: usize) -> Vec<LearnerResult> {
+    fn run(jobs: Vec<Job>, threads: usize) -> Vec<LearningResult> {
         let batch = Batch::new(jobs).unwrap();
         batch.run(Some(threads)).unwrap();
         batch

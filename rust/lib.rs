@@ -4,8 +4,8 @@
 //! Plain Rust, no Python types: the modulated dynamical system ([`ds`]), URDF
 //! kinematics ([`kinematics`]), collision tests ([`collision`]), the episodic
 //! Natural Actor-Critic ([`nac`]) and parallel batches of learners ([`batch`]).
-//! The pyo3 bindings live in one thin module (`python`, behind the `python`
-//! feature) that only converts arguments and delegates here.
+//! The pyo3 bindings (`python`, behind the `python` feature) only convert
+//! arguments and delegate here.
 
 pub mod batch;
 pub mod collision;
@@ -13,6 +13,7 @@ pub mod ds;
 pub mod error;
 pub mod kinematics;
 pub mod nac;
+pub mod options;
 
 #[cfg(feature = "python")]
 mod python;

@@ -1,4 +1,4 @@
-"""TOML configuration: shipped defaults and validation of every field."""
+"""TOML configuration: the shipped task files and validation of every field."""
 
 import math
 
@@ -7,16 +7,16 @@ import pytest
 from reachrl.config import ConfigError, default_config, load_config
 
 
-def test_shipped_defaults_match_the_spec():
+def test_shipped_configs_hold_the_paper_tasks_settings():
     box = default_config("box")
-    assert box.task == "box" and box.demonstrations.n_components == 6
+    assert box.task == "box" and box.demonstrations.n_components == 6 and box.demonstrations.reg_covar == 1e-5
     assert (box.ds.alpha, box.ds.beta, box.ds.contact) == (16.0, 4.0, "slide")
     n = box.nac
     assert (n.exploration, n.step, n.sigma_scale, n.alpha_learn, n.step_decay, n.beta_f, n.h, n.epsilon, n.d) == (
         "episode", "fisher", 1.0, 8.0, 100.0, 0.01, 5, 0.1, 0.05)
-    assert (n.c1, n.c2, n.max_trials) == (1.0, 100.0, 10_000)
+    assert (n.weights("reach"), n.max_trials) == ((1.0, 100.0, 0.0), 10_000)
     chess = default_config("chess")
-    assert (chess.nac.c1, chess.nac.c2, chess.nac.c3) == (1.0, 1000.0, 1000.0)
+    assert chess.nac.weights("forbidden") == (1.0, 1000.0, 1000.0)
     assert math.isinf(chess.nac.step_decay)
 
 

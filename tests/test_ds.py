@@ -118,11 +118,6 @@ def test_bad_inputs_name_the_argument():
         DynamicalSystem(dof=2, contact="bounce")
 
 
-def test_package_exports():
-    assert reachrl.DynamicalSystem is DynamicalSystem
-    assert callable(reachrl.gamma) and callable(reachrl.joint_limit_factor)
-
-
 def test_rollout_many_matches_single_rollouts():
     from reachrl import tasks
 

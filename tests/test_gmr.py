@@ -1,13 +1,12 @@
-"""Demonstrations, GMM by EM and GMR (eq 1-7) against analytic truth and the
-independent ``gmr`` package."""
+"""GMM by EM and GMR (eq 1-7) against analytic truth and the independent
+``gmr`` package."""
 
+import gmr as gmr_pkg
 import numpy as np
 import pytest
+from problems import make_demos
 
-import reachrl
-from reachrl import GMR, Demonstrations, DynamicalSystem
-
-gmr_pkg = pytest.importorskip("gmr")
+from reachrl import GMR, DynamicalSystem
 
 
 def random_gmm(rng, K, s):
@@ -19,7 +18,6 @@ def random_gmm(rng, K, s):
         A = rng.normal(size=(d, d)) * 0.3
         covs.append(A @ A.T + 0.05 * np.eye(d))
     return priors, means, np.array(covs)
-
 
 def test_single_gaussian_is_linear_regression():
     mean = np.array([1.0, 0.5, -0.2])
@@ -34,7 +32,6 @@ def test_single_gaussian_is_linear_regression():
     # exact and paper forms agree for one component
     np.testing.assert_allclose(model.predict(t, covariance="exact")[1], S, atol=1e-13)
 
-
 def test_two_separated_components_switch_at_the_midpoint():
     covs = np.array([np.diag([0.01, 0.01]), np.diag([0.01, 0.01])])
     model = GMR.from_parameters([0.5, 0.5], [[0.0, -1.0], [2.0, 3.0]], covs)
@@ -44,7 +41,6 @@ def test_two_separated_components_switch_at_the_midpoint():
     h = model.responsibilities([1.0])
     np.testing.assert_allclose(h, [[0.5, 0.5]], atol=1e-12)
 
-
 def test_far_times_give_finite_weights():
     covs = np.array([np.diag([0.001, 0.01]), np.diag([0.001, 0.01])])
     model = GMR.from_parameters([0.5, 0.5], [[0.0, -1.0], [1.0, 3.0]], covs)
@@ -53,7 +49,6 @@ def test_far_times_give_finite_weights():
     np.testing.assert_allclose(h[0], [1, 0], atol=1e-12)
     np.testing.assert_allclose(h[1], [0, 1], atol=1e-12)
     assert np.all(np.isfinite(model.predict([-1e3, 1e3])[0]))
-
 
 @pytest.mark.parametrize("seed", range(12))
 def test_matches_the_gmr_package(seed):
@@ -79,7 +74,6 @@ def test_matches_the_gmr_package(seed):
     X = np.column_stack([t, rng.normal(size=(15, s))])
     np.testing.assert_allclose(np.exp(ours.log_likelihood(X)), theirs.to_probability_density(X), rtol=1e-9)
 
-
 def test_modulation_basis_reproduces_eq5():
     rng = np.random.default_rng(7)
     priors, means, covs = random_gmm(rng, 5, 3)
@@ -94,7 +88,6 @@ def test_modulation_basis_reproduces_eq5():
     shift = rng.normal(size=(5, 3))
     np.testing.assert_allclose(basis.modulation(basis.mu + shift) - basis.modulation(), basis.h @ shift, atol=1e-12)
 
-
 def test_em_recovers_known_means_and_is_reproducible():
     rng = np.random.default_rng(0)
     true_means = np.array([[0.2, 1.0, -1.0], [1.0, -2.0, 0.5], [1.8, 0.5, 2.0]])
@@ -107,59 +100,11 @@ def test_em_recovers_known_means_and_is_reproducible():
         again = GMR(n_components=3, init=init, random_state=3).fit(X)
         np.testing.assert_array_equal(model.means, again.means)
 
-
 def test_bic_selects_the_true_number_of_components():
     rng = np.random.default_rng(1)
     centers = np.array([[0.0, 0.0], [1.0, 2.0], [2.0, -2.0], [3.0, 1.0]])
     X = np.concatenate([c + rng.normal(scale=0.1, size=(300, 2)) for c in centers])
     assert GMR.select(X, range(1, 8)).n_components == 4
-
-
-def make_demos(rng, n=8, s=3):
-    """Bell-shaped reaching in joint space with variation in amplitude and duration."""
-    demos = []
-    for _ in range(n):
-        steps = int(rng.integers(80, 120))
-        tau = np.linspace(0, 1, steps)
-        shape = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-        start = rng.normal(scale=0.05, size=s)
-        goal = np.array([0.8, -0.5, 0.3])[:s] + rng.normal(scale=0.05, size=s)
-        bump = np.sin(np.pi * tau)[:, None] * np.array([0.3, 0.2, -0.1])[:s]
-        demos.append(start + np.outer(shape, goal - start) + bump)
-    return Demonstrations(demos, dt=0.02)
-
-
-def test_demonstrations_normalise_and_differentiate():
-    rng = np.random.default_rng(2)
-    demos = make_demos(rng)
-    T = demos.mean_duration
-    N = demos.n_samples()
-    norm = demos.normalized()
-    assert norm.shape == (8, N, 3) and N == round(T / 0.02) + 1
-    for d, traj in enumerate(demos.trajectories):
-        np.testing.assert_allclose(norm[d, 0], traj[0])
-        np.testing.assert_allclose(norm[d, -1], traj[-1])
-    v = demos.velocities()
-    np.testing.assert_allclose(v, np.gradient(norm, 0.02, axis=1))
-    X = demos.training_data()
-    assert X.shape == (8 * N, 4)
-    np.testing.assert_allclose(X[:N, 0], np.arange(N) * 0.02)
-    np.testing.assert_allclose(demos.mean_start(), np.mean([t[0] for t in demos.trajectories], axis=0))
-
-
-def test_demonstration_files_round_trip(tmp_path):
-    demos = make_demos(np.random.default_rng(3), n=3)
-    for name in ["d.npz", "d.csv"]:
-        demos.save(tmp_path / name)
-        back = Demonstrations.load(tmp_path / name)
-        assert back.dt == pytest.approx(demos.dt) and back.joint_names == demos.joint_names
-        for a, b in zip(demos.trajectories, back.trajectories):
-            np.testing.assert_array_equal(a, b)
-    with pytest.raises(ValueError, match="use .npz or .csv"):
-        demos.save(tmp_path / "d.txt")
-    with pytest.raises(FileNotFoundError):
-        Demonstrations.load(tmp_path / "none.npz")
-
 
 def test_gmr_pipeline_feeds_the_dynamical_system(tmp_path):
     demos = make_demos(np.random.default_rng(4))
@@ -176,18 +121,7 @@ def test_gmr_pipeline_feeds_the_dynamical_system(tmp_path):
     back = GMR.load(tmp_path / "m.npz")
     np.testing.assert_array_equal(back.predict(ds.times)[0], mean)
 
-
-def test_bad_inputs_raise_clear_errors(tmp_path):
-    with pytest.raises(ValueError, match="demonstration 1 has a non-finite value at sample 2, joint 0"):
-        Demonstrations([np.zeros((5, 2)), np.array([[0, 0], [1, 1], [np.nan, 0], [1, 1]])], dt=0.1)
-    with pytest.raises(ValueError, match="ragged"):
-        Demonstrations([[[0.0, 1.0], [1.0]]], dt=0.1)
-    with pytest.raises(ValueError, match="demonstration 1 has 3 joints but demonstration 0 has 2"):
-        Demonstrations([np.zeros((5, 2)), np.zeros((5, 3))], dt=0.1)
-    with pytest.raises(ValueError, match="at least 2"):
-        Demonstrations([np.zeros((1, 2))], dt=0.1)
-    with pytest.raises(ValueError, match="dt"):
-        Demonstrations([np.zeros((5, 2))], dt=0.0)
+def test_bad_models_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="larger than the number of samples"):
         GMR(n_components=20).fit(np.random.default_rng(0).normal(size=(10, 3)))
     with pytest.raises(ValueError, match=r"covariances\[1\] is singular"):
@@ -205,7 +139,3 @@ def test_bad_inputs_raise_clear_errors(tmp_path):
         GMR.load(path)
     with pytest.raises(RuntimeError, match="not fitted"):
         GMR().predict([0.0])
-
-
-def test_exports():
-    assert reachrl.GMR is GMR and reachrl.Demonstrations is Demonstrations

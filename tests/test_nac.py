@@ -1,7 +1,5 @@
-"""The episodic Natural Actor-Critic (eq 15-32) and parallel learners."""
-
-import _thread
-import threading
+"""The episodic Natural Actor-Critic (eq 15-32): one learner against the NumPy
+reference, on blocked reaches, and its refusals."""
 
 import numpy as np
 import pytest
@@ -80,12 +78,12 @@ def test_learner_solves_a_blocked_reach_in_ds_rl_mode(blocked_reach):
     assert not task.robot.in_collision(traj.positions, task.scene).any()
     assert len(res.rewards) == res.trials and res.means.shape == task.basis.mu.shape
     np.testing.assert_allclose(res.ds_hand, task.robot.hand_position(traj.positions), atol=1e-12)
-    assert res.wall_time > 0
+    assert res.ds_distance == pytest.approx(traj.final_distance, abs=1e-15)
 
 
 def test_rl_alone_needs_more_trials_and_lands_the_modulation(blocked_reach):
-    res = learn_many(blocked_reach, NACConfig(mode="rl"), seeds=[0, 1, 2], progress=False)
-    ds_rl = learn_many(blocked_reach, NACConfig(), seeds=[0, 1, 2], progress=False)
+    res = learn_many(blocked_reach, NACConfig(mode="rl"), runs=3, progress=False)
+    ds_rl = learn_many(blocked_reach, NACConfig(), runs=3, progress=False)
     assert all(r.success for r in res)
     assert all(r.modulation_trajectory.final_distance < 0.05 for r in res)
     assert np.mean([r.trials for r in res]) > np.mean([r.trials for r in ds_rl])
@@ -96,43 +94,6 @@ def test_success_at_once_is_one_trial_without_updates(blocked_reach):
     free = Task(t.basis, t.start, t.goal, t.ds, t.robot, Scene())
     res = learn(free, seed=0)
     assert res.success and res.trials == 1 and res.updates == 0 and len(res.rewards) == 1
-
-
-def test_same_seeds_same_results_whatever_threads_and_splits(blocked_reach):
-    cfg = NACConfig(mode="rl", max_trials=600)
-    seeds = [10, 11, 12, 13]
-    one = learn_many(blocked_reach, cfg, seeds, threads=1, progress=False, learners=[0, 1, 2, 3])
-    two = learn_many(blocked_reach, cfg, seeds, threads=2, progress=False, learners=[0, 1, 2, 3])
-    split = learn_many(blocked_reach, cfg, seeds[:1], threads=2, progress=False, learners=[0]) + learn_many(
-        blocked_reach, cfg, seeds[1:], threads=1, progress=False, learners=[1, 2, 3]
-    )
-    single = [learn(blocked_reach, cfg, s, i) for i, s in enumerate(seeds)]
-    for a, b, c, d in zip(one, two, split, single):
-        np.testing.assert_array_equal(a.rewards, b.rewards)
-        np.testing.assert_array_equal(a.rewards, c.rewards)
-        np.testing.assert_array_equal(a.rewards, d.rewards)
-        np.testing.assert_array_equal(a.means, b.means)
-        assert a.trials == b.trials == c.trials == d.trials
-    assert len({r.trials for r in one}) > 1  # different seeds, different runs
-
-
-def test_ctrl_c_keeps_finished_learners(blocked_reach):
-    cfg = NACConfig(mode="rl", max_trials=300, d=1e-6)  # never succeeds: runs to the budget
-    seeds = list(range(200))
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
-    with pytest.raises(reachrl.Interrupted) as info:
-        learn_many(blocked_reach, cfg, seeds, threads=2, progress=True)
-    timer.cancel()
-    results = info.value.results
-    assert len(results) == 200
-    finished = [r for r in results if r is not None]
-    assert 0 < len(finished) < 200
-    assert all(r.trials == 300 for r in finished)
-    # what finished is what an uninterrupted run gives
-    first = next(i for i, r in enumerate(results) if r is not None)
-    again = learn(blocked_reach, cfg, seed=seeds[first])
-    np.testing.assert_array_equal(again.rewards, results[first].rewards)
 
 
 def test_bad_configs_raise_value_errors(blocked_reach):
@@ -158,7 +119,7 @@ def test_bad_configs_raise_value_errors(blocked_reach):
         Task(t.basis, t.start, t.goal, short, t.robot, t.scene)
     with pytest.raises(ValueError, match="seed"):
         learn(t, seed=-1)
-    with pytest.raises(ValueError, match="must match"):
+    with pytest.raises(ValueError, match="disagree on the number of learners"):
         learn_many([t, t], NACConfig(), seeds=[1, 2, 3], progress=False)
     inside = Scene([Box(t.robot.hand_position(t.start), [0.05] * 3)])
     with pytest.raises(ValueError, match="start configuration is in collision"):
@@ -176,7 +137,7 @@ def test_joint_critic_basis_and_learning(blocked_reach):
     assert r1 == r2
     # one critic over all K*s means: [1, score_1, ..., score_K]
     np.testing.assert_array_equal(phi, np.concatenate([[1.0]] + [p[1:] for p in phis]))
-    res = learn_many(task, joint.replace(max_trials=3000), seeds=[0, 1, 2], progress=False)
+    res = learn_many(task, joint.replace(max_trials=3000), runs=3, progress=False)
     assert sum(r.success for r in res) >= 2
     for r in res:
         if r.success:
@@ -185,19 +146,11 @@ def test_joint_critic_basis_and_learning(blocked_reach):
 
 def test_convergence_stop_records_the_reward_of_the_means(blocked_reach):
     res = learn(blocked_reach, NACConfig(stop="convergence", h_r=5, epsilon_r=50.0, max_trials=3000), seed=0)
-    assert res.trials < 3000 and len(res.evaluation_rewards) > 5
+    assert res.trials < 3000  # stopped by convergence, not by the budget
+    # trial 1 and then one evaluation after every update, in trial order
+    assert len(res.evaluation_rewards) == res.updates + 1
     assert res.evaluation_trials[0] == 1 and np.all(np.diff(res.evaluation_trials) > 0)
-    tail = res.evaluation_rewards[-6:]
-    assert np.mean(np.abs(tail[-1] - tail[:-1])) < 50.0
+    # the first evaluation is trial 1's reward: the demonstrated means, no noise
+    assert res.evaluation_rewards[0] == res.rewards[0]
 
 
-def test_a_failing_callback_stops_the_batch(blocked_reach):
-    calls = []
-
-    def fail(i, result):
-        calls.append(i)
-        raise OSError("disk full")
-
-    with pytest.raises(OSError, match="disk full"):
-        learn_many(blocked_reach, NACConfig(mode="rl", max_trials=300), seeds=list(range(50)), progress=False, on_result=fail)
-    assert len(calls) == 1

@@ -4,7 +4,7 @@ import matplotlib.image as mpimg
 import numpy as np
 
 from reachrl import GMR, plots
-from test_gmr import make_demos
+from problems import make_demos
 
 
 def test_fig3_has_two_panels_per_joint_and_saves_png_and_pdf(tmp_path):

@@ -1,0 +1,223 @@
+//! An arm's links with their collision shapes, and the arm in a scene as the
+//! rollout's obstruction.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::bounding_volume::BoundingVolume;
+
+use super::scene::Scene;
+use super::shapes::{separation, touching, ParryShape};
+use super::subset_memo::{SubsetMemo, Verdict};
+use crate::ds::Obstruction;
+use crate::error::Error;
+use crate::kinematics::Chain;
+
+/// One collision primitive of a moving link.
+pub(crate) struct LinkShape {
+    pub(crate) link: usize,
+    link_name: String,
+    shape: ParryShape,
+    /// Placement in the link frame, parry correction included.
+    pub(crate) local: Isometry3<f64>,
+    /// The highest configuration index that moves the shape.
+    pub(crate) last_q_index: usize,
+}
+
+/// An arm's kinematic chain with its links' collision shapes.
+pub struct Arm {
+    pub chain: Chain,
+    pub(crate) shapes: Vec<LinkShape>,
+}
+
+/// A link touching an obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Touch {
+    pub link: String,
+    pub obstacle: String,
+}
+
+impl Arm {
+    /// Collision shapes of every link the joints move (links fixed to the base
+    /// never move, so they are not tested).
+    pub fn new(chain: Chain) -> Result<Self, Error> {
+        let mut shapes = Vec::new();
+        for (i, link) in chain.links.iter().enumerate() {
+            let Some(last_q_index) = link.last_q_index else {
+                continue;
+            };
+            for (prim, origin) in &link.collisions {
+                let shape = ParryShape::new(prim)
+                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
+                let local = origin * shape.correction();
+                shapes.push(LinkShape {
+                    link: i,
+                    link_name: link.name.clone(),
+                    shape,
+                    local,
+                    last_q_index,
+                });
+            }
+        }
+        Ok(Self { chain, shapes })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// Names of the links that carry collision shapes.
+    pub fn collision_links(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.shapes.iter().map(|s| s.link_name.clone()).collect();
+        names.dedup();
+        names
+    }
+
+    /// Whether any link shape moved by a joint `>= first_moved` touches an
+    /// obstacle, given the link poses.
+    fn collides(&self, poses: &[Isometry3<f64>], scene: &Scene, first_moved: usize) -> bool {
+        self.shapes
+            .iter()
+            .filter(|s| s.last_q_index >= first_moved)
+            .any(|ls| self.shape_collides(ls, &(poses[ls.link] * ls.local), scene))
+    }
+
+    /// Whether one link shape at world pose `pose` touches an obstacle.
+    pub(crate) fn shape_collides(
+        &self,
+        ls: &LinkShape,
+        pose: &Isometry3<f64>,
+        scene: &Scene,
+    ) -> bool {
+        let aabb = ls.shape.aabb(pose);
+        scene
+            .obstacles
+            .iter()
+            .any(|ob| aabb.intersects(&ob.aabb) && touching(pose, &ls.shape, &ob.pose, &ob.shape))
+    }
+
+    /// A reusable collision checker of this arm in `scene`, with its own pose buffer.
+    pub fn checker<'a>(&'a self, scene: &'a Scene) -> ArmInScene<'a> {
+        ArmInScene {
+            arm: self,
+            scene,
+            poses: vec![Isometry3::identity(); self.chain.links.len()],
+            memo: SubsetMemo::new(self),
+        }
+    }
+
+    /// Whether the arm at `q` touches an obstacle.
+    pub fn in_collision(&self, q: &[f64], scene: &Scene) -> Result<bool, Error> {
+        let poses = self.chain.link_poses(q)?;
+        Ok(self.collides(&poses, scene, 0))
+    }
+
+    /// The smallest distance between a link and an obstacle (0 when touching
+    /// or penetrating; infinity without obstacles or link shapes).
+    pub fn distance(&self, q: &[f64], scene: &Scene) -> Result<f64, Error> {
+        let poses = self.chain.link_poses(q)?;
+        let mut best = f64::INFINITY;
+        for ls in &self.shapes {
+            let pose = poses[ls.link] * ls.local;
+            for ob in &scene.obstacles {
+                best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
+            }
+        }
+        Ok(best)
+    }
+
+    /// Every (link, obstacle) pair in contact at `q`.
+    pub fn touches(&self, q: &[f64], scene: &Scene) -> Result<Vec<Touch>, Error> {
+        let poses = self.chain.link_poses(q)?;
+        let mut out = Vec::new();
+        for ls in &self.shapes {
+            let pose = poses[ls.link] * ls.local;
+            let aabb = ls.shape.aabb(&pose);
+            for ob in &scene.obstacles {
+                if aabb.intersects(&ob.aabb) && touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
+                    let t = Touch {
+                        link: ls.link_name.clone(),
+                        obstacle: ob.name.clone(),
+                    };
+                    if !out.contains(&t) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Whether the hand point at `q` is inside a forbidden volume.
+    pub fn hand_in_forbidden(&self, q: &[f64], scene: &Scene) -> Result<bool, Error> {
+        let hand = self.chain.fk(q)?.translation.vector;
+        Ok(scene.in_forbidden(&Point3::from(hand)))
+    }
+}
+
+/// The arm in a scene as the rollout's [`Obstruction`]: forward kinematics
+/// into a fixed buffer, then the link tests.
+pub struct ArmInScene<'a> {
+    arm: &'a Arm,
+    scene: &'a Scene,
+    poses: Vec<Isometry3<f64>>,
+    memo: SubsetMemo,
+}
+
+impl ArmInScene<'_> {
+    /// The hand point at `q` (the buffer is reused).
+    pub fn hand(&mut self, q: &[f64]) -> Vector3<f64> {
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm
+            .chain
+            .hand_pose_from(&self.poses)
+            .translation
+            .vector
+    }
+
+    pub fn scene(&self) -> &Scene {
+        self.scene
+    }
+}
+
+impl Obstruction for ArmInScene<'_> {
+    fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool {
+        if self.scene.obstacles.is_empty() {
+            return false;
+        }
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm.collides(&self.poses, self.scene, first_moved)
+    }
+
+    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
+        self.memo.begin(&self.arm.chain, xs, cand);
+    }
+
+    fn blocks_subset(&mut self, _trial: &[f64], mask: u32, first_moved: usize) -> bool {
+        if self.scene.obstacles.is_empty() {
+            return false;
+        }
+        let chain = &self.arm.chain;
+        for (i, ls) in self.arm.shapes.iter().enumerate() {
+            if ls.last_q_index < first_moved {
+                continue;
+            }
+            let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
+            let verdict = match self.memo.verdicts[i][key] {
+                Verdict::Unknown => {
+                    let pose = self.memo.pose(chain, ls.link, mask) * ls.local;
+                    let v = if self.arm.shape_collides(ls, &pose, self.scene) {
+                        Verdict::Blocked
+                    } else {
+                        Verdict::Free
+                    };
+                    self.memo.verdicts[i][key] = v;
+                    v
+                }
+                known => known,
+            };
+            if verdict == Verdict::Blocked {
+                return true;
+            }
+        }
+        false
+    }
+}

@@ -1,0 +1,131 @@
+//! Collision tests of the arm's links against a scene.
+//!
+//! Every query tests bounding boxes first and runs the exact test (parry's,
+//! or the closed-form segment-box distance) only where they overlap.
+
+mod arm;
+mod scene;
+mod segment_box;
+mod shapes;
+mod subset_memo;
+
+pub use arm::{Arm, ArmInScene, Touch};
+pub use scene::{Body, Scene};
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::*;
+    use crate::ds::{Contact, DsParams, DynamicalSystem, JointLimits, Mode, Reach};
+    use crate::kinematics::{Chain, ChainSpec, Primitive, HOAP3_URDF};
+
+    fn arm() -> Arm {
+        Arm::new(Chain::from_urdf_str(HOAP3_URDF, &ChainSpec::default()).unwrap()).unwrap()
+    }
+
+    fn cube(center: [f64; 3], half: f64) -> Body {
+        Body::new(
+            "cube",
+            Primitive::Box {
+                half_extents: Vector3::repeat(half),
+            },
+            center,
+            [0.0; 3],
+        )
+        .unwrap()
+    }
+    #[test]
+    fn forearm_capsule_against_boxes_at_known_distances() {
+        let arm = arm();
+        // At q = 0 the forearm axis runs along x from 0.111 to 0.282 at y = -0.111, z = 0, radius 0.022.
+        let q = [0.0; 4];
+        let above =
+            |gap: f64| Scene::new(&[cube([0.2, -0.111, 0.022 + gap + 0.01], 0.01)], &[]).unwrap();
+        assert!((arm.distance(&q, &above(0.03)).unwrap() - 0.03).abs() < 1e-9);
+        assert!(!arm.in_collision(&q, &above(0.001)).unwrap());
+        assert!(arm.in_collision(&q, &above(-0.001)).unwrap());
+        let inside = Scene::new(&[cube([0.2, -0.111, 0.0], 0.005)], &[]).unwrap();
+        assert!(arm.in_collision(&q, &inside).unwrap());
+        assert_eq!(
+            arm.touches(&q, &inside).unwrap(),
+            vec![Touch {
+                link: "forearm".into(),
+                obstacle: "cube".into()
+            }]
+        );
+        // The torso (a base-link shape) is never tested: it does not move.
+        assert_eq!(
+            arm.collision_links(),
+            vec!["upper_arm".to_string(), "forearm".to_string()]
+        );
+    }
+
+    #[test]
+    fn forbidden_volumes_test_the_hand_point_only() {
+        let arm = arm();
+        let vol = cube([0.282, -0.111, 0.0], 0.01);
+        let scene = Scene::new(&[], &[vol]).unwrap();
+        assert!(arm.hand_in_forbidden(&[0.0; 4], &scene).unwrap());
+        assert!(!arm.in_collision(&[0.0; 4], &scene).unwrap());
+        assert!(!arm
+            .hand_in_forbidden(&[0.3, 0.0, 0.0, 0.0], &scene)
+            .unwrap());
+    }
+
+    #[test]
+    fn rollout_into_a_wall_stops_or_slides_and_never_enters() {
+        let arm = arm();
+        // Swing the straight arm down (shoulder pitch 0 -> 1.4) and out (roll -> -1.0)
+        // through a plate below it; only by rolling out first can it pass the plate.
+        let wall = Body::new(
+            "wall",
+            Primitive::Box {
+                half_extents: Vector3::new(0.05, 0.15, 0.005),
+            },
+            [0.25, -0.111, -0.12],
+            [0.0; 3],
+        )
+        .unwrap();
+        let scene = Scene::new(&[wall], &[]).unwrap();
+        let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
+        let start = [0.0, -0.05, 0.0, -0.05];
+        let goal = [1.4, -1.0, 0.0, -0.05];
+        for contact in [Contact::Freeze, Contact::Slide] {
+            let ds = DynamicalSystem::new(DsParams::default(), limits.clone(), contact).unwrap();
+            let zero = vec![0.0; ds.n_samples() * 4];
+            let mut check = arm.checker(&scene);
+            let traj = ds
+                .rollout(
+                    Reach {
+                        start: &start,
+                        goal: &goal,
+                        modulation: &zero,
+                        mode: Mode::Ds,
+                    },
+                    &mut check,
+                )
+                .unwrap();
+            assert!(
+                traj.blocked_steps() > 0,
+                "{contact:?} should touch the wall"
+            );
+            for n in 0..traj.len() {
+                assert!(
+                    !arm.in_collision(traj.position(n), &scene).unwrap(),
+                    "{contact:?} inside at {n}"
+                );
+            }
+            let pitch_end = traj.last()[0];
+            match contact {
+                Contact::Freeze => {
+                    assert!(pitch_end < 0.7, "freeze stops at the plate: {pitch_end}")
+                }
+                Contact::Slide => assert!(
+                    (pitch_end - 1.4).abs() < 0.05,
+                    "slide gets past the plate: {pitch_end}"
+                ),
+            }
+        }
+    }
+}

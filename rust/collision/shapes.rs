@@ -1,0 +1,193 @@
+//! Collision shapes as parry sees them, and the exact pair tests.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::query::{self, PointQuery};
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape};
+
+use super::segment_box::segment_box_sq_distance;
+use crate::error::{invalid, Error};
+use crate::kinematics::Primitive;
+
+/// A parry shape for a primitive; parry's cylinder runs along y, so a
+/// cylinder also gets the rotation that turns its axis onto z.
+///
+/// A capsule is kept as its core segment and radius: two shapes touch when
+/// the distance between their cores is at most the sum of their radii. GJK
+/// on the segment (a polytope) converges in a few exact steps, where GJK on
+/// the round capsule iterates toward its curved surface: this is most of the
+/// cost of a collision query.
+pub(crate) enum ParryShape {
+    Cuboid(Cuboid),
+    Ball(Ball),
+    Capsule(Segment, f64),
+    Cylinder(Cylinder),
+}
+
+impl ParryShape {
+    pub(crate) fn new(prim: &Primitive) -> Result<Self, Error> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(format!(
+                    "{name} must be positive and finite, got {v}"
+                )))
+            }
+        };
+        Ok(match prim {
+            Primitive::Box { half_extents } => {
+                for v in half_extents.iter() {
+                    positive("box size", *v)?;
+                }
+                ParryShape::Cuboid(Cuboid::new(*half_extents))
+            }
+            Primitive::Sphere { radius } => {
+                ParryShape::Ball(Ball::new(positive("sphere radius", *radius)?))
+            }
+            Primitive::Capsule { radius, length } => {
+                let r = positive("capsule radius", *radius)?;
+                let h = 0.5 * length.max(0.0);
+                ParryShape::Capsule(
+                    Segment::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h)),
+                    r,
+                )
+            }
+            Primitive::Cylinder { radius, length } => ParryShape::Cylinder(Cylinder::new(
+                0.5 * positive("cylinder length", *length)?,
+                positive("cylinder radius", *radius)?,
+            )),
+        })
+    }
+
+    /// The rotation from the primitive's frame (axis z) to parry's (axis y).
+    pub(crate) fn correction(&self) -> Isometry3<f64> {
+        match self {
+            ParryShape::Cylinder(_) => {
+                Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
+            }
+            _ => Isometry3::identity(),
+        }
+    }
+
+    /// The shape without its rounding margin.
+    fn core(&self) -> &dyn Shape {
+        match self {
+            ParryShape::Cuboid(s) => s,
+            ParryShape::Ball(s) => s,
+            ParryShape::Capsule(s, _) => s,
+            ParryShape::Cylinder(s) => s,
+        }
+    }
+
+    /// The rounding radius around the core (a capsule's radius, else 0).
+    fn margin(&self) -> f64 {
+        match self {
+            ParryShape::Capsule(_, r) => *r,
+            _ => 0.0,
+        }
+    }
+
+    pub(crate) fn aabb(&self, pose: &Isometry3<f64>) -> Aabb {
+        match self {
+            // A segment's box is its two end points' (parry's generic path
+            // queries six support points).
+            ParryShape::Capsule(seg, r) => {
+                let (a, b) = (pose * seg.a, pose * seg.b);
+                Aabb::new(a.inf(&b), a.sup(&b)).loosened(*r)
+            }
+            _ => self.core().compute_aabb(pose),
+        }
+    }
+
+    pub(crate) fn contains_point(&self, pose: &Isometry3<f64>, point: &Point3<f64>) -> bool {
+        match self {
+            ParryShape::Capsule(seg, r) => seg.distance_to_point(pose, point, true) <= *r,
+            _ => self.core().contains_point(pose, point),
+        }
+    }
+}
+
+/// A capsule against a box, seen from the box's frame.
+struct CapsuleInBox {
+    a: Point3<f64>,
+    b: Point3<f64>,
+    radius: f64,
+    half: Vector3<f64>,
+}
+
+/// The pair in the box's frame, if it is a capsule and a box.
+fn capsule_in_box_frame(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+) -> Option<CapsuleInBox> {
+    let (seg, r, ps, cuboid, pc) = match (a, b) {
+        (ParryShape::Capsule(seg, r), ParryShape::Cuboid(c)) => (seg, *r, pa, c, pb),
+        (ParryShape::Cuboid(c), ParryShape::Capsule(seg, r)) => (seg, *r, pb, c, pa),
+        _ => return None,
+    };
+    let to_box = pc.inv_mul(ps);
+    Some(CapsuleInBox {
+        a: to_box * seg.a,
+        b: to_box * seg.b,
+        radius: r,
+        half: cuboid.half_extents,
+    })
+}
+
+/// Distance between the cores of two placed shapes (0 when they overlap).
+fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
+    match capsule_in_box_frame(pa, a, pb, b) {
+        Some(c) => segment_box_sq_distance(&c.a, &c.b, &c.half).sqrt(),
+        None => query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0),
+    }
+}
+
+/// Whether two placed shapes touch or overlap (exact).
+pub(crate) fn touching(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+) -> bool {
+    if let Some(CapsuleInBox {
+        a: p,
+        b: q,
+        radius: r,
+        half: h,
+    }) = capsule_in_box_frame(pa, a, pb, b)
+    {
+        // A separating face plane or an end point near the box settles most
+        // pairs before the closed-form distance.
+        for i in 0..3 {
+            if (p[i] > h[i] + r && q[i] > h[i] + r) || (p[i] < -h[i] - r && q[i] < -h[i] - r) {
+                return false;
+            }
+        }
+        let near = |x: &Point3<f64>| {
+            (0..3)
+                .map(|i| (x[i].abs() - h[i]).max(0.0).powi(2))
+                .sum::<f64>()
+                <= r * r
+        };
+        return near(&p) || near(&q) || segment_box_sq_distance(&p, &q, &h) <= r * r;
+    }
+    let margin = a.margin() + b.margin();
+    if margin > 0.0 {
+        core_distance(pa, a, pb, b) <= margin
+    } else {
+        query::intersection_test(pa, a.core(), pb, b.core()).unwrap_or(true)
+    }
+}
+
+/// Distance between two placed shapes, 0 when they touch or overlap.
+pub(crate) fn separation(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+) -> f64 {
+    (core_distance(pa, a, pb, b) - a.margin() - b.margin()).max(0.0)
+}

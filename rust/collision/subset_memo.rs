@@ -1,0 +1,92 @@
+//! What the joint subsets of one blocked `slide` step share.
+//!
+//! Each joint of a subset takes one of two values (current or candidate), so
+//! a link's pose depends only on the choices of the joints up to its own,
+//! and so does each of its shapes' verdicts: both are computed once per
+//! choice pattern instead of once per subset. The poses are the same
+//! products as [`Chain::link_poses_into`]'s, so verdicts are bit-identical
+//! to the direct test.
+
+use nalgebra::Isometry3;
+
+use super::arm::Arm;
+use crate::kinematics::Chain;
+
+/// A shape's verdict for one choice pattern.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Verdict {
+    Unknown,
+    Free,
+    Blocked,
+}
+
+pub(crate) struct SubsetMemo {
+    /// Per joint of the configuration: its motion at the current value and at
+    /// the candidate's (two sin_cos per joint and blocked step).
+    motions: Vec<[Isometry3<f64>; 2]>,
+    /// Per link: its pose for each pattern of the joints up to its last one.
+    poses: Vec<Vec<Option<Isometry3<f64>>>>,
+    /// Per link shape: its verdict for each pattern.
+    pub(crate) verdicts: Vec<Vec<Verdict>>,
+}
+
+impl SubsetMemo {
+    pub(crate) fn new(arm: &Arm) -> Self {
+        let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
+        Self {
+            motions: vec![[Isometry3::identity(); 2]; arm.dof()],
+            poses: arm
+                .chain
+                .links
+                .iter()
+                .map(|l| vec![None; patterns(l.last_q_index)])
+                .collect(),
+            verdicts: arm
+                .shapes
+                .iter()
+                .map(|s| vec![Verdict::Unknown; patterns(Some(s.last_q_index))])
+                .collect(),
+        }
+    }
+
+    /// Forgets the last step and computes each joint's two motions, at `xs`
+    /// and at `cand`.
+    pub(crate) fn begin(&mut self, chain: &Chain, xs: &[f64], cand: &[f64]) {
+        for joint in &chain.joints {
+            if let Some(d) = joint.q_index {
+                self.motions[d] = [joint.motion(xs[d]), joint.motion(cand[d])];
+            }
+        }
+        self.poses
+            .iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|p| *p = None));
+        self.verdicts
+            .iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|x| *x = Verdict::Unknown));
+    }
+
+    /// The choices of the joints up to index `last` in `mask`.
+    pub(crate) fn pattern(mask: u32, last: Option<usize>) -> usize {
+        last.map_or(0, |d| (mask as usize) & ((1usize << (d + 1)) - 1))
+    }
+
+    /// The pose of link `k` for the joint choices `mask`.
+    pub(crate) fn pose(&mut self, chain: &Chain, k: usize, mask: u32) -> Isometry3<f64> {
+        let key = Self::pattern(mask, chain.links[k].last_q_index);
+        if let Some(p) = self.poses[k][key] {
+            return p;
+        }
+        let p = if k == 0 {
+            Isometry3::identity()
+        } else {
+            let parent = self.pose(chain, k - 1, mask);
+            let joint = &chain.joints[k - 1];
+            let motion = joint
+                .q_index
+                .map(|d| &self.motions[d][usize::from(mask & (1 << d) != 0)]);
+            chain.place(&parent, joint, motion)
+        };
+        self.poses[k][key] = Some(p);
+        p
+    }
+}

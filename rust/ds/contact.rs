@@ -1,0 +1,138 @@
+//! What happens when a step would put the arm into an obstacle.
+//!
+//! The paper says only that the arm "is blocked". `freeze` reads it
+//! literally: the arm keeps its position and loses its velocity. `slide`
+//! (the default) lets the joints that can still move do so: freezing makes
+//! every blocked rollout end at the first contact, which hides the way round
+//! the obstacle from the learner.
+
+use super::Workspace;
+
+/// Largest number of joints the `slide` contact model enumerates subsets for.
+pub const MAX_SLIDE_JOINTS: usize = 16;
+
+/// How the arm responds when a step would put it into an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contact {
+    /// Keep the step of the largest collision-free subset of joints (ties: the
+    /// one that moves farthest); freeze only if no subset is free. Default.
+    Slide,
+    /// The literal reading of "the arm is blocked": keep the position, zero the
+    /// velocity.
+    Freeze,
+}
+
+/// A test that can block a step: [`crate::collision::ArmInScene`] tests the
+/// arm's links against a scene; [`Unobstructed`] never blocks.
+pub trait Obstruction {
+    /// Whether the arm at configuration `q` is blocked. `first_moved` is the
+    /// lowest index of a joint that differs from the last free configuration:
+    /// links before it have not moved and need not be tested again.
+    fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool;
+
+    /// Called when a blocked step starts trying subsets of its joints: every
+    /// configuration [`Self::blocks_subset`] then sees takes each joint from
+    /// either `xs` or `cand`, so an implementation may share work between them.
+    fn begin_subsets(&mut self, _xs: &[f64], _cand: &[f64]) {}
+
+    /// Whether the arm is blocked at `trial`: joint i at `cand[i]` if bit i of
+    /// `mask` is set, else at `xs[i]` (the pair given to `begin_subsets`).
+    fn blocks_subset(&mut self, trial: &[f64], _mask: u32, first_moved: usize) -> bool {
+        self.blocks(trial, first_moved)
+    }
+}
+
+/// Free space: nothing ever blocks the arm.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Unobstructed;
+
+impl Obstruction for Unobstructed {
+    fn blocks(&mut self, _q: &[f64], _first_moved: usize) -> bool {
+        false
+    }
+}
+
+/// The proper non-empty subsets of the joints that `slide` tries, as bit
+/// masks grouped by size, largest first.
+#[derive(Debug, Clone)]
+pub(crate) struct SlideSubsets {
+    masks: Vec<u32>,
+    /// `groups[i]` is the range of `masks` of one size.
+    groups: Vec<(usize, usize)>,
+}
+
+impl SlideSubsets {
+    /// All proper non-empty subsets of `s` joints, grouped by size from
+    /// `s - 1` down to 1, each group in increasing mask order.
+    pub(crate) fn new(s: usize) -> Self {
+        let mut masks = Vec::new();
+        let mut groups = Vec::new();
+        for size in (1..s).rev() {
+            let begin = masks.len();
+            masks.extend((1u32..(1u32 << s) - 1).filter(|m| m.count_ones() as usize == size));
+            groups.push((begin, masks.len()));
+        }
+        Self { masks, groups }
+    }
+
+    /// The `slide` step: among the proper subsets of joints, largest first,
+    /// find a collision-free partial step from `ws.xs` toward `ws.cand`; of
+    /// equal-size free subsets the one that moves farthest wins. Leaves it in
+    /// `ws.trial`; false if none is free.
+    pub(crate) fn slide<O: Obstruction>(&self, ws: &mut Workspace, obstruction: &mut O) -> bool {
+        obstruction.begin_subsets(&ws.xs, &ws.cand);
+        for &(begin, end) in &self.groups {
+            ws.ranked.clear();
+            for &mask in &self.masks[begin..end] {
+                let len2: f64 = (0..ws.xs.len())
+                    .filter(|i| mask & (1 << i) != 0)
+                    .map(|i| (ws.cand[i] - ws.xs[i]).powi(2))
+                    .sum();
+                if len2 > 0.0 {
+                    ws.ranked.push((len2, mask));
+                }
+            }
+            // Farthest first; equal lengths keep enumeration order (stable sort).
+            ws.ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
+            for k in 0..ws.ranked.len() {
+                let mask = ws.ranked[k].1;
+                let mut first_moved = usize::MAX;
+                for i in 0..ws.xs.len() {
+                    let moves = mask & (1 << i) != 0;
+                    ws.trial[i] = if moves { ws.cand[i] } else { ws.xs[i] };
+                    if moves && ws.trial[i] != ws.xs[i] && first_moved == usize::MAX {
+                        first_moved = i;
+                    }
+                }
+                if !obstruction.blocks_subset(&ws.trial, mask, first_moved) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+/// The largest binomial coefficient `C(s, s/2)`: how many subsets one size
+/// group holds at most.
+pub(crate) fn largest_group(s: usize) -> usize {
+    let k = s / 2;
+    (0..k).fold(1usize, |acc, i| acc * (s - i) / (i + 1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn subsets_are_ordered_largest_first() {
+        let subsets = SlideSubsets::new(3);
+        assert_eq!(
+            subsets.masks,
+            vec![0b011, 0b101, 0b110, 0b001, 0b010, 0b100]
+        );
+        assert_eq!(subsets.groups, vec![(0, 3), (3, 6)]);
+        assert_eq!(largest_group(4), 6);
+        assert_eq!(largest_group(7), 35);
+    }
+}

@@ -1,0 +1,520 @@
+//! The modulated dynamical system (paper section 2.2, eq 8-14).
+//!
+//! A spring-damper attractor pulls the simulated arm toward the goal `xg`
+//! (eq 8-9); its velocity is blended with a learned modulation speed `u`
+//! whose weight `gamma` decays to zero at the end of the movement (eq 10-11),
+//! so the arm always converges to the goal. Each joint's step is damped near
+//! its limits by the joint-limit factor `L` (eq 12-14), and a step that would
+//! put the arm into an obstacle is blocked ([`Contact`]).
+//!
+//! Every buffer a rollout needs lives in a [`Workspace`] sized once, so the
+//! per-step loop allocates nothing.
+
+mod contact;
+mod gamma;
+mod limits;
+mod trajectory;
+
+pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
+pub use gamma::gamma;
+pub use limits::{joint_limit_factor, JointLimits};
+pub use trajectory::Trajectory;
+
+pub(crate) use trajectory::euclidean;
+
+use contact::{largest_group, SlideSubsets};
+use limits::limit_factor_of;
+
+use crate::error::{check_vector, invalid, Error};
+
+/// Which command the rollout integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// The whole system: attractor blended with the modulation (eq 8-10).
+    Ds,
+    /// The modulation alone (`vd = u`, gamma = 1): the paper's xi_m and xi_r
+    /// trajectories and RL without the dynamical system.
+    Modulation,
+}
+
+/// Constants of the attractor and the time grid (eq 8-11).
+///
+/// `alpha` and `beta` are rates in 1/s: the paper's constants belong to a
+/// loop with unit time step, so its per-step values are `alpha * dt` and
+/// `beta * dt`. `alpha = 4 beta` is critically damped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DsParams {
+    pub alpha: f64,
+    pub beta: f64,
+    pub dt: f64,
+    pub duration: f64,
+}
+
+impl Default for DsParams {
+    /// The weakest critically damped pair that brings the unmodulated arm to
+    /// the goal within the shipped tasks' 2 s.
+    fn default() -> Self {
+        Self {
+            alpha: 16.0,
+            beta: 4.0,
+            dt: 0.02,
+            duration: 2.0,
+        }
+    }
+}
+
+impl DsParams {
+    pub fn validate(&self) -> Result<(), Error> {
+        for (name, v) in [
+            ("alpha", self.alpha),
+            ("beta", self.beta),
+            ("dt", self.dt),
+            ("duration", self.duration),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(format!(
+                    "{name} must be positive and finite, got {v}"
+                )));
+            }
+        }
+        if self.duration < self.dt {
+            return Err(invalid(format!(
+                "duration ({}) must be at least one time step dt ({})",
+                self.duration, self.dt
+            )));
+        }
+        Ok(())
+    }
+
+    /// Number of samples `N = round(T / dt) + 1` of a rollout (and of the
+    /// modulation tables); the rollout executes the `N - 1` commands `u[0..N-2]`.
+    pub fn n_samples(&self) -> usize {
+        (self.duration / self.dt).round() as usize + 1
+    }
+}
+
+/// One rollout's inputs: from rest at `start` toward `goal`, executing the
+/// modulation `modulation` (`N` rows of `s` speeds, row-major) in `mode`.
+#[derive(Debug, Clone, Copy)]
+pub struct Reach<'a> {
+    pub start: &'a [f64],
+    pub goal: &'a [f64],
+    pub modulation: &'a [f64],
+    pub mode: Mode,
+}
+
+/// Many rollouts' inputs: `starts` (M x s); `goals` (M x s, or one goal of
+/// s values for all); `modulations` (M x N x s, or one N x s for all).
+#[derive(Debug, Clone, Copy)]
+pub struct Reaches<'a> {
+    pub starts: &'a [f64],
+    pub goals: &'a [f64],
+    pub modulations: &'a [f64],
+    pub mode: Mode,
+}
+
+/// Scratch buffers of a rollout, sized once for `s` joints.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    xs: Vec<f64>,
+    vs: Vec<f64>,
+    cand: Vec<f64>,
+    trial: Vec<f64>,
+    /// Subsets of one size with their squared step lengths, for `slide`.
+    ranked: Vec<(f64, u32)>,
+}
+
+impl Workspace {
+    pub fn new(s: usize) -> Self {
+        Self {
+            xs: vec![0.0; s],
+            vs: vec![0.0; s],
+            cand: vec![0.0; s],
+            trial: vec![0.0; s],
+            ranked: Vec::with_capacity(largest_group(s)),
+        }
+    }
+}
+
+/// The modulated dynamical system of one arm: attractor constants, joint
+/// limits and contact model. Reusable across rollouts and threads.
+#[derive(Debug, Clone)]
+pub struct DynamicalSystem {
+    pub params: DsParams,
+    pub limits: JointLimits,
+    pub contact: Contact,
+    subsets: SlideSubsets,
+    /// Per joint, eq 14's centre and `1.52 / (qmax - qmin)` (0 when unlimited, so L = 1).
+    limit_centre: Vec<f64>,
+    limit_scale: Vec<f64>,
+}
+
+impl DynamicalSystem {
+    pub fn new(params: DsParams, limits: JointLimits, contact: Contact) -> Result<Self, Error> {
+        params.validate()?;
+        let s = limits.dof();
+        if s == 0 {
+            return Err(invalid("the system needs at least one joint"));
+        }
+        if contact == Contact::Slide && s > MAX_SLIDE_JOINTS {
+            return Err(invalid(format!(
+                "contact 'slide' enumerates joint subsets and supports at most {MAX_SLIDE_JOINTS} joints, got {s}; use 'freeze'"
+            )));
+        }
+        let subsets = SlideSubsets::new(s.min(MAX_SLIDE_JOINTS));
+        let (limit_centre, limit_scale) = limits.factor_terms();
+        Ok(Self {
+            params,
+            limits,
+            contact,
+            subsets,
+            limit_centre,
+            limit_scale,
+        })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.limits.dof()
+    }
+
+    pub fn n_samples(&self) -> usize {
+        self.params.n_samples()
+    }
+
+    /// Checks the inputs of a rollout, naming the offending argument.
+    pub fn check_inputs(&self, reach: &Reach) -> Result<(), Error> {
+        let s = self.dof();
+        let n = self.n_samples();
+        check_vector("start", reach.start, s)?;
+        check_vector("goal", reach.goal, s)?;
+        if reach.modulation.len() != n * s {
+            return Err(invalid(format!(
+                "modulation must have shape ({n}, {s}) (N = round(duration/dt) + 1 samples), got {} values",
+                reach.modulation.len()
+            )));
+        }
+        if let Some(i) = reach.modulation.iter().position(|v| !v.is_finite()) {
+            return Err(invalid(format!(
+                "modulation[{}, {}] is not finite",
+                i / s,
+                i % s
+            )));
+        }
+        if !self.limits.contains(reach.start) {
+            return Err(invalid(format!(
+                "start {:?} lies outside the joint limits",
+                reach.start
+            )));
+        }
+        Ok(())
+    }
+
+    /// Validated rollout: checks the inputs, then runs [`Self::rollout_into`].
+    pub fn rollout<O: Obstruction>(
+        &self,
+        reach: Reach,
+        obstruction: &mut O,
+    ) -> Result<Trajectory, Error> {
+        self.check_inputs(&reach)?;
+        let mut ws = Workspace::new(self.dof());
+        let mut traj = Trajectory::new(self.n_samples(), self.dof());
+        self.rollout_into(reach, obstruction, &mut ws, &mut traj);
+        Ok(traj)
+    }
+
+    /// Many rollouts, one per row of `reaches.starts`. Writes the positions
+    /// (M x N x s) and blocked flags (M x (N-1)) into `positions` and
+    /// `blocked`, reusing one workspace.
+    pub fn rollout_many<O: Obstruction>(
+        &self,
+        reaches: Reaches,
+        obstruction: &mut O,
+        positions: &mut [f64],
+        blocked: &mut [bool],
+    ) -> Result<(), Error> {
+        let (s, n) = (self.dof(), self.n_samples());
+        let Reaches {
+            starts,
+            goals,
+            modulations,
+            mode,
+        } = reaches;
+        if s == 0 || starts.len() % s != 0 {
+            return Err(invalid(format!(
+                "starts must have shape (M, {s}), got {} values",
+                starts.len()
+            )));
+        }
+        let m = starts.len() / s;
+        let goal_rows = if goals.len() == s { 1 } else { m };
+        if goals.len() != goal_rows * s {
+            return Err(invalid(format!(
+                "goals must have shape ({m}, {s}) or ({s},), got {} values",
+                goals.len()
+            )));
+        }
+        let mod_rows = if modulations.len() == n * s { 1 } else { m };
+        if modulations.len() != mod_rows * n * s {
+            return Err(invalid(format!(
+                "modulations must have shape ({m}, {n}, {s}) or ({n}, {s}), got {} values",
+                modulations.len()
+            )));
+        }
+        if positions.len() != m * n * s || blocked.len() != m * (n - 1) {
+            return Err(invalid("output buffers have the wrong size"));
+        }
+        // Rollout i's inputs, from tables of one row for all or one per rollout.
+        let reach = |i: usize| {
+            let row = |rows: usize, len: usize| {
+                let r = if rows == 1 { 0 } else { i };
+                r * len..(r + 1) * len
+            };
+            Reach {
+                start: &starts[i * s..(i + 1) * s],
+                goal: &goals[row(goal_rows, s)],
+                modulation: &modulations[row(mod_rows, n * s)],
+                mode,
+            }
+        };
+        for i in 0..m {
+            self.check_inputs(&reach(i))
+                .map_err(|e| invalid(format!("rollout {i}: {e}")))?;
+        }
+        let mut ws = Workspace::new(s);
+        let mut traj = Trajectory::new(n, s);
+        for i in 0..m {
+            self.rollout_into(reach(i), obstruction, &mut ws, &mut traj);
+            positions[i * n * s..(i + 1) * n * s].copy_from_slice(&traj.positions);
+            blocked[i * (n - 1)..(i + 1) * (n - 1)].copy_from_slice(&traj.blocked);
+        }
+        Ok(())
+    }
+
+    /// One rollout from rest, written into `traj`. For `t = n dt`,
+    /// `n = 0 .. N-2`, every joint i takes
+    ///
+    /// ```text
+    /// acc   = alpha (-vs + beta (xg - xs))            (eq 8)
+    /// v     = vs + acc dt                             (eq 9)
+    /// vd    = (1 - gamma(t)) v + gamma(t) u[n]        (eq 10; vd = u[n] in Mode::Modulation)
+    /// cand  = clamp(xs + L(xs) vd dt, qmin, qmax)     (eq 12-14)
+    /// ```
+    ///
+    /// then the contact model settles a blocked candidate and
+    /// `vs = (x_new - xs) / dt`. Eq 13 would set L = 0 outside the limits and
+    /// freeze the joint for good; clamping the candidate keeps every state
+    /// inside, so L is always eq 14's value and a joint can come back.
+    ///
+    /// Inputs must have passed [`Self::check_inputs`]; no allocation happens here.
+    pub fn rollout_into<O: Obstruction>(
+        &self,
+        reach: Reach,
+        obstruction: &mut O,
+        ws: &mut Workspace,
+        traj: &mut Trajectory,
+    ) {
+        let Reach {
+            start,
+            goal,
+            modulation,
+            mode,
+        } = reach;
+        let s = self.dof();
+        let n = self.n_samples();
+        let DsParams {
+            alpha,
+            beta,
+            dt,
+            duration,
+        } = self.params;
+        let inv_dt = 1.0 / dt;
+        ws.xs.copy_from_slice(start);
+        ws.vs.iter_mut().for_each(|v| *v = 0.0);
+        traj.positions[..s].copy_from_slice(&ws.xs);
+        traj.velocities[..s].copy_from_slice(&ws.vs);
+
+        for step in 0..n - 1 {
+            let u = &modulation[step * s..(step + 1) * s];
+            let g = match mode {
+                Mode::Ds => gamma(step as f64 * dt, duration),
+                Mode::Modulation => 1.0,
+            };
+            for i in 0..s {
+                let (lo, hi) = (self.limits.lower[i], self.limits.upper[i]);
+                let vd = if g == 1.0 {
+                    u[i]
+                } else {
+                    let acc = alpha * (-ws.vs[i] + beta * (goal[i] - ws.xs[i])); // eq 8
+                    let v = ws.vs[i] + acc * dt; // eq 9
+                    (1.0 - g) * v + g * u[i] // eq 10
+                };
+                // eq 14; xs stays inside the limits (checked start, clamped steps)
+                let l = limit_factor_of((ws.xs[i] - self.limit_centre[i]) * self.limit_scale[i]);
+                ws.cand[i] = (ws.xs[i] + l * vd * dt).clamp(lo, hi); // eq 12, clamped
+            }
+
+            let first_moved = ws.cand.iter().zip(&ws.xs).position(|(c, x)| c != x);
+            let blocked = match first_moved {
+                None => false,
+                Some(first) => obstruction.blocks(&ws.cand, first),
+            };
+            if blocked {
+                let moved = match self.contact {
+                    Contact::Freeze => false,
+                    Contact::Slide => self.subsets.slide(ws, obstruction),
+                };
+                if moved {
+                    for i in 0..s {
+                        ws.vs[i] = (ws.trial[i] - ws.xs[i]) * inv_dt;
+                    }
+                    ws.xs.copy_from_slice(&ws.trial);
+                } else {
+                    ws.vs.iter_mut().for_each(|v| *v = 0.0);
+                }
+            } else {
+                for i in 0..s {
+                    ws.vs[i] = (ws.cand[i] - ws.xs[i]) * inv_dt;
+                }
+                ws.xs.copy_from_slice(&ws.cand);
+            }
+            traj.blocked[step] = blocked;
+            let row = (step + 1) * s..(step + 2) * s;
+            traj.positions[row.clone()].copy_from_slice(&ws.xs);
+            traj.velocities[row].copy_from_slice(&ws.vs);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system(s: usize, contact: Contact) -> DynamicalSystem {
+        let limits = JointLimits::new(vec![-2.0; s], vec![2.0; s]).unwrap();
+        DynamicalSystem::new(DsParams::default(), limits, contact).unwrap()
+    }
+
+    fn reach<'a>(start: &'a [f64], goal: &'a [f64], u: &'a [f64], mode: Mode) -> Reach<'a> {
+        Reach {
+            start,
+            goal,
+            modulation: u,
+            mode,
+        }
+    }
+
+    #[test]
+    fn unmodulated_system_converges_to_goal() {
+        // Far from the limits and with time to settle, the attractor wins.
+        let limits = JointLimits::new(vec![-3.0; 4], vec![3.0; 4]).unwrap();
+        let params = DsParams {
+            duration: 4.0,
+            ..DsParams::default()
+        };
+        let ds = DynamicalSystem::new(params, limits, Contact::Slide).unwrap();
+        let n = ds.n_samples();
+        let zero = vec![0.0; n * 4];
+        for k in 0..20 {
+            let start: Vec<f64> = (0..4)
+                .map(|i| ((k * 7 + i * 3) % 11) as f64 * 0.3 - 1.5)
+                .collect();
+            let goal = [0.3, -0.4, 0.8, -1.0];
+            let traj = ds
+                .rollout(reach(&start, &goal, &zero, Mode::Ds), &mut Unobstructed)
+                .unwrap();
+            assert!(
+                traj.final_distance(&goal) < 1e-3,
+                "start {start:?}: {}",
+                traj.final_distance(&goal)
+            );
+        }
+    }
+
+    #[test]
+    fn modulation_mode_integrates_modulation_near_centre() {
+        let limits = JointLimits::new(vec![-50.0; 2], vec![50.0; 2]).unwrap();
+        let ds = DynamicalSystem::new(DsParams::default(), limits, Contact::Slide).unwrap();
+        let n = ds.n_samples();
+        let u: Vec<f64> = (0..n * 2).map(|i| ((i as f64) * 0.37).sin()).collect();
+        let traj = ds
+            .rollout(
+                reach(&[0.1, -0.2], &[0.0, 0.0], &u, Mode::Modulation),
+                &mut Unobstructed,
+            )
+            .unwrap();
+        let mut x = [0.1, -0.2];
+        for step in 0..n - 1 {
+            for i in 0..2 {
+                x[i] += u[step * 2 + i] * 0.02;
+            }
+        }
+        for (got, want) in traj.last().iter().zip(x) {
+            assert!((got - want).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn positions_stay_inside_limits() {
+        let ds = system(3, Contact::Slide);
+        let n = ds.n_samples();
+        let u = vec![40.0; n * 3];
+        let traj = ds
+            .rollout(
+                reach(&[0.0; 3], &[0.0; 3], &u, Mode::Modulation),
+                &mut Unobstructed,
+            )
+            .unwrap();
+        assert!(traj.positions.iter().all(|&q| (-2.0..=2.0).contains(&q)));
+        assert!(traj.last().iter().all(|&q| q > 1.9));
+    }
+
+    /// A wall at q0 = 0.5 in joint space.
+    struct Wall;
+    impl Obstruction for Wall {
+        fn blocks(&mut self, q: &[f64], _first: usize) -> bool {
+            q[0] > 0.5
+        }
+    }
+
+    #[test]
+    fn freeze_stops_at_the_wall_and_slide_moves_along_it() {
+        let goal = [1.0, 1.0];
+        for (contact, expect_q1) in [(Contact::Freeze, false), (Contact::Slide, true)] {
+            let ds = system(2, contact);
+            let zero = vec![0.0; ds.n_samples() * 2];
+            let traj = ds
+                .rollout(reach(&[0.0, 0.0], &goal, &zero, Mode::Ds), &mut Wall)
+                .unwrap();
+            assert!(traj.positions.chunks(2).all(|q| q[0] <= 0.5));
+            assert!(traj.blocked_steps() > 0);
+            let q1 = traj.last()[1];
+            if expect_q1 {
+                assert!((q1 - 1.0).abs() < 0.02, "slide reaches q1 goal: {q1}");
+            } else {
+                assert!(q1 < 0.9, "freeze stops q1 too: {q1}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let ds = system(2, Contact::Slide);
+        let n = ds.n_samples();
+        let u = vec![0.0; n * 2];
+        let zero2 = [0.0, 0.0];
+        for (start, modulation) in [
+            (&[0.0][..], &u[..]),
+            (&[f64::NAN, 0.0][..], &u[..]),
+            (&zero2[..], &u[1..]),
+            (&[3.0, 0.0][..], &u[..]),
+        ] {
+            let r = reach(start, &zero2, modulation, Mode::Ds);
+            assert!(ds.rollout(r, &mut Unobstructed).is_err());
+        }
+        let bad = DsParams {
+            dt: -1.0,
+            ..DsParams::default()
+        };
+        assert!(DynamicalSystem::new(bad, JointLimits::unlimited(2), Contact::Slide).is_err());
+    }
+}

@@ -1,0 +1,187 @@
+//! Every constant of the learner, with its default.
+//!
+//! The defaults made both of the paper's tasks work in our trials; the
+//! reasons for each are in `docs/design.md`.
+
+use crate::error::{invalid, Error};
+
+/// How exploration noise is drawn (eq 15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exploration {
+    /// One `eps_k ~ N(0, sigma_scale^2 S_k)` per component for the whole
+    /// trial, `S_k` the component's conditional velocity covariance (default).
+    Episode,
+    /// eq 15 literally: white noise `eps[n] ~ N(0, sigma_scale^2 Sigma[n])` at every step.
+    Step,
+}
+
+/// The actor's step rule (eq 30).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepRule {
+    /// A step of length `alpha_j` in the Fisher metric,
+    /// `alpha_j = alpha_learn / (1 + j / step_decay)` (default).
+    Fisher,
+    /// The paper's `theta_k += alpha_learn * w_k`.
+    Plain,
+}
+
+/// What the success test rolls out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LearnMode {
+    /// The dynamical system modulated by the current means (the paper's whole system).
+    DsRl,
+    /// The modulation alone (RL without the dynamical system).
+    Rl,
+}
+
+/// When learning ends (besides `max_trials`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// As soon as the success test passes after an update.
+    Distance,
+    /// When the noise-free reward of the means has converged over the last
+    /// `h_r` updates: mean `|R_u - R_{u-tau}|`, tau = 1..h_r, below `epsilon_r`.
+    Convergence,
+}
+
+/// One critic per GMM component (the paper) or one over all K*s means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CriticKind {
+    PerComponent,
+    Joint,
+}
+
+/// Every constant of the episodic Natural Actor-Critic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NacConfig {
+    pub exploration: Exploration,
+    pub step: StepRule,
+    pub critic: CriticKind,
+    pub mode: LearnMode,
+    pub stop: Stop,
+    /// Scale of the exploration covariance.
+    pub sigma_scale: f64,
+    /// Actor step: exploration standard deviations (fisher) or a plain rate.
+    pub alpha_learn: f64,
+    /// Update count over which the fisher step halves; infinity for a constant step.
+    pub step_decay: f64,
+    /// Forgetting factor `beta` of eq 31-32.
+    pub beta_f: f64,
+    /// Window `h` of the gradient-angle test (eq 30's condition).
+    pub h: usize,
+    /// Angle threshold `epsilon` of that test, radians.
+    pub epsilon: f64,
+    /// Success distance `d` in joint space, radians.
+    pub d: f64,
+    pub max_trials: usize,
+    /// Discount `gamma` of the step-exploration basis (eq 25).
+    pub gamma_d: f64,
+    /// Window `h_r` (in updates) and threshold `epsilon_r` of the
+    /// reward-convergence stop, applied to the noise-free reward of the means
+    /// after every update.
+    pub h_r: usize,
+    pub epsilon_r: f64,
+}
+
+impl Default for NacConfig {
+    fn default() -> Self {
+        Self {
+            exploration: Exploration::Episode,
+            step: StepRule::Fisher,
+            critic: CriticKind::PerComponent,
+            mode: LearnMode::DsRl,
+            stop: Stop::Distance,
+            sigma_scale: 1.0,
+            alpha_learn: 8.0,
+            step_decay: 100.0,
+            beta_f: 0.01,
+            h: 5,
+            epsilon: 0.1,
+            d: 0.05,
+            max_trials: 10_000,
+            gamma_d: 1.0,
+            h_r: 20,
+            epsilon_r: 5.0,
+        }
+    }
+}
+
+impl NacConfig {
+    pub fn validate(&self) -> Result<(), Error> {
+        for (name, v) in [
+            ("sigma_scale", self.sigma_scale),
+            ("alpha_learn", self.alpha_learn),
+            ("epsilon", self.epsilon),
+            ("d", self.d),
+            ("epsilon_r", self.epsilon_r),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(format!(
+                    "{name} must be positive and finite, got {v}"
+                )));
+            }
+        }
+        if self.step_decay.is_nan() || self.step_decay <= 0.0 {
+            return Err(invalid(format!(
+                "step_decay must be positive (inf: a constant step), got {}",
+                self.step_decay
+            )));
+        }
+        for (name, v) in [("beta_f", self.beta_f), ("gamma_d", self.gamma_d)] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(invalid(format!("{name} must lie in (0, 1], got {v}")));
+            }
+        }
+        for (name, v) in [
+            ("h", self.h),
+            ("h_r", self.h_r),
+            ("max_trials", self.max_trials),
+        ] {
+            if v == 0 {
+                return Err(invalid(format!("{name} must be at least 1, got 0")));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_configs_are_errors() {
+        let ok = NacConfig::default();
+        assert!(ok.validate().is_ok());
+        for bad in [
+            NacConfig {
+                sigma_scale: -1.0,
+                ..ok.clone()
+            },
+            NacConfig {
+                alpha_learn: f64::INFINITY,
+                ..ok.clone()
+            },
+            NacConfig {
+                step_decay: f64::NAN,
+                ..ok.clone()
+            },
+            NacConfig {
+                beta_f: 0.0,
+                ..ok.clone()
+            },
+            NacConfig { h: 0, ..ok.clone() },
+            NacConfig {
+                max_trials: 0,
+                ..ok.clone()
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+        let constant = NacConfig {
+            step_decay: f64::INFINITY,
+            ..ok
+        };
+        assert!(constant.validate().is_ok());
+    }
+}

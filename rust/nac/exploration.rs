@@ -1,0 +1,199 @@
+//! Exploration around the modulation (eq 15) and its score (eq 23-24).
+//!
+//! `episode` (the default) draws one `eps_k ~ N(0, sigma_scale^2 S_k)` per
+//! component for the whole trial, `S_k` the component's conditional velocity
+//! covariance, so the demonstrated variability shapes the exploration as the
+//! paper intends while the perturbation stays coherent over the movement:
+//!
+//! ```text
+//! r[n] = sum_k h[n,k] (theta_k + eps_k + c[n,k])
+//! ```
+//!
+//! `step` is eq 15 literally, `r[n] = m[n] + eps[n]`, `eps[n] ~ N(0,
+//! sigma_scale^2 Sigma[n])`. The score of the Gaussian policy is
+//! `S'^-1 eps` (S' the exploration covariance), which the critic's basis
+//! (eq 25) is built from.
+//!
+//! Every trial draws from its own random stream, seeded from `(seed,
+//! learner, trial)`, so a result never depends on threads or batching.
+
+use nalgebra::DMatrix;
+
+use super::basis::ModulationBasis;
+use super::config::{Exploration, NacConfig};
+use crate::error::{invalid, Error};
+
+/// Seed of trial `trial` of learner `learner` under `seed`: a SplitMix64 mix,
+/// so each trial has its own stream whatever the thread count or batching.
+pub fn trial_seed(seed: u64, learner: u64, trial: u64) -> u64 {
+    let mut x = seed;
+    for v in [learner, trial] {
+        x = splitmix64(x ^ splitmix64(v.wrapping_add(0x9E37_79B9_7F4A_7C15)));
+    }
+    x
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Lower Cholesky factor of a symmetric positive-definite `p x p` block.
+pub(crate) fn cholesky_factor(block: &[f64], p: usize, what: &str) -> Result<DMatrix<f64>, Error> {
+    let m = DMatrix::from_row_slice(p, p, block);
+    let sym = (&m + m.transpose()) * 0.5;
+    sym.cholesky()
+        .map(|c| c.l())
+        .ok_or_else(|| invalid(format!("{what} is not positive definite")))
+}
+
+/// The exploration of one learner: the covariance factors, this trial's
+/// noise and its score.
+pub(crate) struct ExplorationNoise {
+    pub(crate) kind: Exploration,
+    /// Lower Cholesky factors (scaled by sigma_scale) of the exploration
+    /// covariances and the inverses of those covariances: K blocks of s x s
+    /// (episode) or N blocks (step).
+    chol: Vec<f64>,
+    inv: Vec<f64>,
+    /// This trial's noise: episode eps_k (K x s); step eps[n] (N x s).
+    eps: Vec<f64>,
+    /// Its score pieces: episode S'^-1 eps_k (K x s); step Sigma'^-1 eps[n] (N x s).
+    pub(crate) score: Vec<f64>,
+    /// Standard normals of one block.
+    z: Vec<f64>,
+}
+
+impl ExplorationNoise {
+    pub(crate) fn new(basis: &ModulationBasis, cfg: &NacConfig) -> Result<Self, Error> {
+        let (n, k, s) = (basis.n, basis.k, basis.s);
+        let (blocks, src, what) = match cfg.exploration {
+            Exploration::Episode => (k, &basis.component_cov, "component covariance S_k"),
+            Exploration::Step => (n, &basis.sigma, "regression covariance Sigma[n]"),
+        };
+        let mut chol = vec![0.0; blocks * s * s];
+        let mut inv = vec![0.0; blocks * s * s];
+        for blk in 0..blocks {
+            let block = &src[blk * s * s..(blk + 1) * s * s];
+            let l = cholesky_factor(block, s, &format!("{what} {blk}"))? * cfg.sigma_scale;
+            let cov = &l * l.transpose();
+            let covinv = cov
+                .clone()
+                .cholesky()
+                .map(|c| c.inverse())
+                .ok_or_else(|| invalid(format!("{what} {blk} is not invertible")))?;
+            for r in 0..s {
+                for c in 0..s {
+                    chol[blk * s * s + r * s + c] = l[(r, c)];
+                    inv[blk * s * s + r * s + c] = covinv[(r, c)];
+                }
+            }
+        }
+        Ok(Self {
+            kind: cfg.exploration,
+            chol,
+            inv,
+            eps: vec![0.0; blocks * s],
+            score: vec![0.0; blocks * s],
+            z: vec![0.0; s],
+        })
+    }
+
+    /// How many standard normals one trial draws.
+    pub(crate) fn n_normals(&self) -> usize {
+        self.eps.len()
+    }
+
+    /// Block `(j, l)` (s x s) of the policy's Fisher information for the
+    /// means: `S'_j^-1` on the diagonal for `episode` (0 elsewhere), and
+    /// `sum_n gamma^n h[n,j] h[n,l] Sigma'[n]^-1` for `step`.
+    pub(crate) fn fisher_block(
+        &self,
+        basis: &ModulationBasis,
+        gamma_d: f64,
+        j: usize,
+        l: usize,
+    ) -> Vec<f64> {
+        let (n, k, s) = (basis.n, basis.k, basis.s);
+        let mut f = vec![0.0; s * s];
+        match self.kind {
+            Exploration::Episode => {
+                if j == l {
+                    f.copy_from_slice(&self.inv[j * s * s..(j + 1) * s * s]);
+                }
+            }
+            Exploration::Step => {
+                let mut g = 1.0;
+                for t in 0..n - 1 {
+                    let w = g * basis.h[t * k + j] * basis.h[t * k + l];
+                    let inv = &self.inv[t * s * s..(t + 1) * s * s];
+                    for (fe, ie) in f.iter_mut().zip(inv) {
+                        *fe += w * ie;
+                    }
+                    g *= gamma_d;
+                }
+            }
+        }
+        f
+    }
+
+    /// Draws this trial's noise from the standard normals `normal` gives, its
+    /// score, and the noisy command `r_cmd` around the modulation `m`.
+    pub(crate) fn draw(
+        &mut self,
+        basis: &ModulationBasis,
+        m: &[f64],
+        r_cmd: &mut [f64],
+        mut normal: impl FnMut() -> f64,
+    ) {
+        let (n, k, s) = (basis.n, basis.k, basis.s);
+        let blocks = self.eps.len() / s;
+        for blk in 0..blocks {
+            for zi in self.z.iter_mut() {
+                *zi = normal();
+            }
+            let l = &self.chol[blk * s * s..(blk + 1) * s * s];
+            let inv = &self.inv[blk * s * s..(blk + 1) * s * s];
+            let e = &mut self.eps[blk * s..(blk + 1) * s];
+            for r in 0..s {
+                e[r] = (0..=r).map(|c| l[r * s + c] * self.z[c]).sum();
+            }
+            let sc = &mut self.score[blk * s..(blk + 1) * s];
+            for r in 0..s {
+                sc[r] = (0..s).map(|c| inv[r * s + c] * e[c]).sum();
+            }
+        }
+        r_cmd.copy_from_slice(m);
+        match self.kind {
+            Exploration::Episode => {
+                for t in 0..n {
+                    for j in 0..k {
+                        let hj = basis.h[t * k + j];
+                        for i in 0..s {
+                            r_cmd[t * s + i] += hj * self.eps[j * s + i];
+                        }
+                    }
+                }
+            }
+            Exploration::Step => {
+                for (r, e) in r_cmd.iter_mut().zip(&self.eps) {
+                    *r += e;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trial_seeds_differ_and_repeat() {
+        assert_eq!(trial_seed(1, 2, 3), trial_seed(1, 2, 3));
+        assert_ne!(trial_seed(1, 2, 3), trial_seed(1, 3, 2));
+        assert_ne!(trial_seed(1, 2, 3), trial_seed(2, 2, 3));
+    }
+}

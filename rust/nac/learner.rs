@@ -1,0 +1,386 @@
+//! The learner: trials, the actor's step (eq 30), the success test and the
+//! stops.
+//!
+//! Trial 1 is the success test of the demonstrated means. Every later trial
+//! draws exploration noise (eq 15), rolls the noisy command out with the
+//! modulation alone, asks the task for its reward (eq 16 or 33), and feeds
+//! the critics (eq 25-29). When a critic's gradient has settled, its means
+//! take the step
+//!
+//! ```text
+//! theta_k = theta_k + alpha_j w_k / sqrt(w_k^T F_k w_k),  alpha_j = alpha_learn / (1 + j / step_decay)
+//! ```
+//!
+//! (`fisher`, a step of fixed length in the Fisher metric) or eq 30's
+//! `theta_k = theta_k + alpha_learn w_k` (`plain`), and the success test
+//! runs again: the dynamical system modulated by the new means (`ds+rl`)
+//! or the modulation alone (`rl`) must end within `d` of the goal, and, for
+//! the forbidden-volume reward, keep the hand out of the volumes.
+//!
+//! All buffers live in a [`Learner`] sized once; a trial allocates nothing.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use super::config::{CriticKind, LearnMode, NacConfig, StepRule, Stop};
+use super::critic::Critic;
+use super::exploration::{trial_seed, ExplorationNoise};
+use super::result::LearningResult;
+use super::task::{Task, TaskScene};
+use crate::ds::{Mode, Trajectory, Workspace};
+use crate::error::{invalid, Error};
+
+/// Which command a rollout executes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Command {
+    /// This trial's noisy command `r`.
+    Noisy,
+    /// The modulation `m` of the current means.
+    Means,
+}
+
+/// Where a rollout is recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Record {
+    /// The trial's own rollout, which the reward scores.
+    Trial,
+    /// The success test's.
+    Test,
+}
+
+/// One probed trial: the noisy command (N x s), its reward, each critic's basis vector.
+pub type Probe = (Vec<f64>, f64, Vec<Vec<f64>>);
+
+/// A learner with all its buffers: create once per task, run with [`Learner::run`].
+pub struct Learner<'a> {
+    task: &'a Task,
+    cfg: &'a NacConfig,
+    scene: TaskScene<'a>,
+    ws: Workspace,
+    traj: Trajectory,
+    test_traj: Trajectory,
+    /// The means being learned (K x s).
+    theta: Vec<f64>,
+    /// Their modulation (N x s), and trial 1's (the demonstrated one).
+    m: Vec<f64>,
+    m1: Vec<f64>,
+    /// This trial's noisy command (N x s).
+    r_cmd: Vec<f64>,
+    noise: ExplorationNoise,
+    critics: Vec<Critic>,
+    /// Scratch of the critics' Cholesky solve.
+    scratch_l: Vec<f64>,
+}
+
+impl<'a> Learner<'a> {
+    pub fn new(task: &'a Task, cfg: &'a NacConfig) -> Result<Self, Error> {
+        cfg.validate()?;
+        task.validate()?;
+        let b = &*task.basis;
+        let (n, k, s) = (b.n, b.k, b.s);
+        let noise = ExplorationNoise::new(b, cfg)?;
+        let groups: Vec<(usize, usize)> = match cfg.critic {
+            CriticKind::PerComponent => (0..k).map(|j| (j, 1)).collect(),
+            CriticKind::Joint => vec![(0, k)],
+        };
+        let critics = groups
+            .into_iter()
+            .map(|(first, count)| {
+                // The covered means' Fisher information, assembled from blocks.
+                let q = count * s;
+                let mut fisher = vec![0.0; q * q];
+                for a in 0..count {
+                    for bb in 0..count {
+                        let blk = noise.fisher_block(b, cfg.gamma_d, first + a, first + bb);
+                        for r in 0..s {
+                            for c in 0..s {
+                                fisher[(a * s + r) * q + bb * s + c] = blk[r * s + c];
+                            }
+                        }
+                    }
+                }
+                Critic::new(first, count, s, cfg.h, fisher)
+            })
+            .collect::<Vec<_>>();
+        let pmax = critics.iter().map(|c| c.n_params()).max().unwrap_or(1);
+        let mut learner = Self {
+            task,
+            cfg,
+            scene: task.scene_checker(),
+            ws: Workspace::new(s),
+            traj: Trajectory::new(n, s),
+            test_traj: Trajectory::new(n, s),
+            theta: b.mu.clone(),
+            m: vec![0.0; n * s],
+            m1: vec![0.0; n * s],
+            r_cmd: vec![0.0; n * s],
+            noise,
+            critics,
+            scratch_l: vec![0.0; pmax * pmax],
+        };
+        b.modulation_into(&learner.theta, &mut learner.m1);
+        learner.m.copy_from_slice(&learner.m1);
+        Ok(learner)
+    }
+
+    fn rollout(&mut self, mode: Mode, command: Command, record: Record) {
+        let u = match command {
+            Command::Noisy => &self.r_cmd,
+            Command::Means => &self.m,
+        };
+        let traj = match record {
+            Record::Trial => &mut self.traj,
+            Record::Test => &mut self.test_traj,
+        };
+        self.task.ds.rollout_into(
+            self.task.reach(u, mode),
+            &mut self.scene,
+            &mut self.ws,
+            traj,
+        );
+    }
+
+    /// The task's reward of `command` as recorded in `record`.
+    fn reward(&mut self, command: Command, record: Record) -> f64 {
+        let u = match command {
+            Command::Noisy => &self.r_cmd,
+            Command::Means => &self.m,
+        };
+        let traj = match record {
+            Record::Trial => &self.traj,
+            Record::Test => &self.test_traj,
+        };
+        self.task.reward(u, &self.m1, traj, &mut self.scene)
+    }
+
+    /// The success test with the current means (recorded as `Test`).
+    fn success_test(&mut self) -> bool {
+        let mode = match self.cfg.mode {
+            LearnMode::DsRl => Mode::Ds,
+            LearnMode::Rl => Mode::Modulation,
+        };
+        self.rollout(mode, Command::Means, Record::Test);
+        let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.d;
+        close
+            && (!self.task.reward.uses_forbidden()
+                || self.scene.forbidden_states(&self.test_traj) == 0)
+    }
+
+    /// The noise-free reward of the current means: the modulation-only
+    /// rollout of `m` scored by eq 16/33 (the paper's r_q(xi^s) of its
+    /// convergence criterion). Call right after [`Self::success_test`]: in
+    /// `rl` mode that test already rolled this trajectory out.
+    fn evaluate(&mut self) -> f64 {
+        match self.cfg.mode {
+            LearnMode::Rl => self.reward(Command::Means, Record::Test),
+            LearnMode::DsRl => {
+                self.rollout(Mode::Modulation, Command::Means, Record::Trial);
+                self.reward(Command::Means, Record::Trial)
+            }
+        }
+    }
+
+    /// Draws this trial's noise and noisy command from `normal`, rolls it
+    /// out, and returns its reward, with each critic's basis vector filled.
+    fn noisy_trial(&mut self, normal: impl FnMut() -> f64) -> f64 {
+        let b = &*self.task.basis;
+        self.noise.draw(b, &self.m, &mut self.r_cmd, normal);
+        self.rollout(Mode::Modulation, Command::Noisy, Record::Trial);
+        let r = self.reward(Command::Noisy, Record::Trial);
+        for cr in &mut self.critics {
+            cr.fill_basis(&self.noise, b, self.cfg.gamma_d);
+        }
+        r
+    }
+
+    /// The actor's step length for a settled critic (eq 30).
+    fn step_scale(&self, cr: &Critic) -> f64 {
+        let cfg = self.cfg;
+        match cfg.step {
+            StepRule::Plain => cfg.alpha_learn,
+            StepRule::Fisher => {
+                let wfw = cr.fisher_norm_sq();
+                if wfw > 0.0 && wfw.is_finite() {
+                    cfg.alpha_learn / (1.0 + cr.updates as f64 / cfg.step_decay) / wfw.sqrt()
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Critics and actor for one trial of reward `r`; true if any mean moved.
+    fn learn_from(&mut self, r: f64) -> bool {
+        let s = self.task.basis.s;
+        let (h, epsilon) = (self.cfg.h, self.cfg.epsilon);
+        let mut moved = false;
+        for i in 0..self.critics.len() {
+            if !self.critics[i].observe(r, &mut self.scratch_l) {
+                continue; // eq 29 has no solution this trial; keep gathering
+            }
+            if !self.critics[i].settled(h, epsilon) {
+                self.critics[i].remember(h);
+                continue;
+            }
+            let scale = self.step_scale(&self.critics[i]);
+            let cr = &mut self.critics[i];
+            let first = cr.first_component * s;
+            let w = cr.gradient();
+            for (t, wi) in self.theta[first..first + w.len()].iter_mut().zip(w) {
+                *t += scale * wi; // eq 30
+            }
+            cr.updates += 1;
+            cr.forget(self.cfg.beta_f);
+            moved = true;
+        }
+        moved
+    }
+
+    /// One noisy trial from given standard normals (K*s for episode, N*s for
+    /// step exploration) with the demonstrated means: the noisy command, its
+    /// reward and each critic's basis vector. For checking against a reference.
+    pub fn probe_trial(&mut self, normals: &[f64]) -> Result<Probe, Error> {
+        if normals.len() != self.noise.n_normals() {
+            return Err(invalid(format!(
+                "normals must have {} values, got {}",
+                self.noise.n_normals(),
+                normals.len()
+            )));
+        }
+        let mut it = normals.iter();
+        let r = self.noisy_trial(|| *it.next().unwrap_or(&0.0));
+        Ok((
+            self.r_cmd.clone(),
+            r,
+            self.critics
+                .iter()
+                .map(|c| c.basis_vector().to_vec())
+                .collect(),
+        ))
+    }
+
+    /// Learn until success, `max_trials`, reward convergence (if chosen) or a cancel request.
+    pub fn run(
+        mut self,
+        seed: u64,
+        learner: u64,
+        progress: &AtomicU64,
+        cancel: &AtomicBool,
+    ) -> LearningResult {
+        let clock = Instant::now();
+        let cfg = self.cfg;
+        let mut log = Log {
+            rewards: Vec::with_capacity(cfg.max_trials.min(100_000)),
+            evaluations: Vec::new(),
+            trials: 1,
+            updates: 0,
+            cancelled: false,
+        };
+        // Trial 1: the demonstrated means, no noise.
+        let mut success = self.success_test();
+        log.rewards.push(self.evaluate());
+        log.evaluations.push((1, log.rewards[0]));
+        progress.fetch_add(1, Ordering::Relaxed);
+        let stop_on_success = cfg.stop == Stop::Distance;
+        if !(success && stop_on_success) {
+            for trial in 2..=cfg.max_trials {
+                if cancel.load(Ordering::Relaxed) {
+                    log.cancelled = true;
+                    break;
+                }
+                log.trials = trial;
+                let mut rng = ChaCha8Rng::seed_from_u64(trial_seed(seed, learner, trial as u64));
+                let r = self.noisy_trial(|| rng.sample(StandardNormal));
+                log.rewards.push(r);
+                let moved = self.learn_from(r);
+                progress.fetch_add(1, Ordering::Relaxed);
+                if !moved {
+                    continue;
+                }
+                log.updates += 1;
+                self.task.basis.modulation_into(&self.theta, &mut self.m);
+                success = self.success_test();
+                if success && stop_on_success {
+                    log.evaluations.push((trial, self.evaluate()));
+                    break;
+                }
+                if cfg.stop == Stop::Convergence {
+                    log.evaluations.push((trial, self.evaluate()));
+                    if converged(&log.evaluations, cfg.h_r, cfg.epsilon_r) {
+                        break;
+                    }
+                }
+            }
+        }
+        self.finish(success, log, clock)
+    }
+
+    /// The final rollouts of the learned means, and the result.
+    fn finish(mut self, success: bool, log: Log, clock: Instant) -> LearningResult {
+        self.task.basis.modulation_into(&self.theta, &mut self.m);
+        self.rollout(Mode::Ds, Command::Means, Record::Test);
+        let ds_trajectory = self.test_traj.clone();
+        self.rollout(Mode::Modulation, Command::Means, Record::Test);
+        let modulation_trajectory = self.test_traj.clone();
+        let ds_hand = self.scene.hand_path(&ds_trajectory);
+        let modulation_hand = self.scene.hand_path(&modulation_trajectory);
+        let goal = &self.task.goal;
+        LearningResult {
+            success,
+            trials: log.trials,
+            updates: log.updates,
+            rewards: log.rewards,
+            evaluations: log.evaluations,
+            means: self.theta.clone(),
+            ds_distance: ds_trajectory.final_distance(goal),
+            modulation_distance: modulation_trajectory.final_distance(goal),
+            ds_trajectory,
+            modulation_trajectory,
+            ds_hand,
+            modulation_hand,
+            wall_time: clock.elapsed().as_secs_f64(),
+            cancelled: log.cancelled,
+        }
+    }
+}
+
+/// What a run records as it goes.
+struct Log {
+    rewards: Vec<f64>,
+    evaluations: Vec<(usize, f64)>,
+    trials: usize,
+    updates: usize,
+    cancelled: bool,
+}
+
+/// The reward-convergence criterion: the mean `|R_u - R_{u-tau}|` over
+/// `tau = 1..window` of the latest evaluations is below `epsilon`.
+fn converged(evaluations: &[(usize, f64)], window: usize, epsilon: f64) -> bool {
+    let n = evaluations.len();
+    if n <= window {
+        return false;
+    }
+    let last = evaluations[n - 1].1;
+    let mean: f64 = evaluations[n - 1 - window..n - 1]
+        .iter()
+        .map(|(_, r)| (last - r).abs())
+        .sum::<f64>()
+        / window as f64;
+    mean < epsilon
+}
+
+/// Runs one learner (index `learner` of its batch) to the end.
+pub fn learn(
+    task: &Task,
+    cfg: &NacConfig,
+    seed: u64,
+    learner: u64,
+    progress: &AtomicU64,
+    cancel: &AtomicBool,
+) -> Result<LearningResult, Error> {
+    Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel))
+}

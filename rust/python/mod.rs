@@ -1,0 +1,147 @@
+//! The pyo3 bindings: `reachrl._core`. These modules only convert arguments
+//! and results and map [`Error`] to Python exceptions; every computation,
+//! default and option name comes from the plain-Rust core.
+
+mod batch;
+mod ds;
+mod nac;
+mod robot;
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::ds::{Contact, DsParams, Mode};
+use crate::kinematics::{IkOptions, PostureOptions};
+use crate::nac::{CriticKind, Exploration, LearnMode, NacConfig, Reward, StepRule, Stop};
+use crate::options::{Choice, RewardKind};
+use crate::Error;
+
+pyo3::create_exception!(
+    _core,
+    URDFError,
+    PyValueError,
+    "A robot description that cannot be read or used."
+);
+
+pub(crate) fn to_py(err: Error) -> PyErr {
+    match err {
+        Error::InvalidArgument(m) => PyValueError::new_err(m),
+        Error::Urdf(m) => URDFError::new_err(m),
+    }
+}
+
+/// The option value named `value`, as a `ValueError` naming the field if unknown.
+pub(crate) fn choice<T: Choice>(value: &str) -> PyResult<T> {
+    T::parse(value).map_err(to_py)
+}
+
+pub(crate) fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+    a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous float64 array")))
+}
+
+pub(crate) fn slice2<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64]> {
+    a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
+}
+
+pub(crate) fn matrix<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_vec(py, data).reshape([rows, cols])
+}
+
+/// Every default of the core, by section and field name, as the Python
+/// package and the configuration files name them.
+#[pyfunction]
+fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    let n = NacConfig::default();
+    let nac = PyDict::new(py);
+    nac.set_item("exploration", n.exploration.name())?;
+    nac.set_item("step", n.step.name())?;
+    nac.set_item("critic", n.critic.name())?;
+    nac.set_item("mode", n.mode.name())?;
+    nac.set_item("stop", n.stop.name())?;
+    nac.set_item("sigma_scale", n.sigma_scale)?;
+    nac.set_item("alpha_learn", n.alpha_learn)?;
+    nac.set_item("step_decay", n.step_decay)?;
+    nac.set_item("beta_f", n.beta_f)?;
+    nac.set_item("h", n.h)?;
+    nac.set_item("epsilon", n.epsilon)?;
+    nac.set_item("d", n.d)?;
+    nac.set_item("max_trials", n.max_trials)?;
+    nac.set_item("gamma_d", n.gamma_d)?;
+    nac.set_item("h_r", n.h_r)?;
+    nac.set_item("epsilon_r", n.epsilon_r)?;
+    out.set_item("nac", nac)?;
+
+    let p = DsParams::default();
+    let ds = PyDict::new(py);
+    ds.set_item("alpha", p.alpha)?;
+    ds.set_item("beta", p.beta)?;
+    ds.set_item("dt", p.dt)?;
+    ds.set_item("duration", p.duration)?;
+    ds.set_item("contact", Contact::OPTIONS[0].0)?;
+    out.set_item("ds", ds)?;
+
+    let ik_dict = |o: &IkOptions| -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("tolerance", o.tolerance)?;
+        d.set_item("max_iterations", o.max_iterations)?;
+        d.set_item("damping", o.damping)?;
+        d.set_item("restarts", o.restarts)?;
+        Ok(d)
+    };
+    out.set_item("ik", ik_dict(&IkOptions::default())?)?;
+    let posture = PostureOptions::default();
+    let ikp = ik_dict(&posture.solver)?;
+    ikp.del_item("restarts")?;
+    ikp.set_item("gain", posture.gain)?;
+    out.set_item("ik_posture", ikp)?;
+
+    let reward = PyDict::new(py);
+    for (name, kind) in RewardKind::OPTIONS {
+        reward.set_item(*name, Reward::default_weights(*kind).to_vec())?;
+    }
+    out.set_item("reward", reward)?;
+    Ok(out)
+}
+
+/// The names every option takes, the default first.
+#[pyfunction]
+fn options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item(Exploration::FIELD, Exploration::names())?;
+    out.set_item(StepRule::FIELD, StepRule::names())?;
+    out.set_item(CriticKind::FIELD, CriticKind::names())?;
+    out.set_item(LearnMode::FIELD, LearnMode::names())?;
+    out.set_item(Stop::FIELD, Stop::names())?;
+    out.set_item(Contact::FIELD, Contact::names())?;
+    out.set_item("rollout_mode", Mode::names())?;
+    out.set_item(RewardKind::FIELD, RewardKind::names())?;
+    Ok(out)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<ds::PyDynamicalSystem>()?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<robot::PyScene>()?;
+    m.add_class::<nac::PyNacConfig>()?;
+    m.add_class::<nac::PyTask>()?;
+    m.add_class::<nac::PyLearningResult>()?;
+    m.add_class::<batch::PyBatchRun>()?;
+    m.add_function(wrap_pyfunction!(nac::learn, m)?)?;
+    m.add("URDFError", m.py().get_type::<URDFError>())?;
+    m.add_function(wrap_pyfunction!(ds::gamma, m)?)?;
+    m.add_function(wrap_pyfunction!(ds::joint_limit_factor, m)?)?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(options, m)?)?;
+    Ok(())
+}

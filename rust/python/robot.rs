@@ -1,0 +1,386 @@
+//! Bindings of the robot (URDF kinematics, collision) and the scene.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Vector3};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use super::{matrix, slice, slice2, to_py};
+use crate::collision::{Arm, Body, Scene};
+use crate::kinematics::{
+    Chain, ChainSpec, IkOptions, IkResult, PostureOptions, Primitive, HOAP3_URDF,
+};
+use crate::Error;
+
+fn homogeneous(iso: &Isometry3<f64>) -> Vec<f64> {
+    iso.to_homogeneous().transpose().as_slice().to_vec()
+}
+
+fn rows<'a>(
+    name: &str,
+    a: &'a PyReadonlyArray2<'_, f64>,
+    cols: usize,
+) -> PyResult<(usize, &'a [f64])> {
+    let shape = a.shape();
+    if shape[1] != cols {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (M, {cols}), got ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    Ok((shape[0], slice2(name, a)?))
+}
+
+/// A serial chain from a URDF with its links' collision shapes.
+#[pyclass(name = "Robot", module = "reachrl._core", frozen)]
+pub(crate) struct PyRobot {
+    pub(crate) arm: Arc<Arm>,
+}
+
+impl PyRobot {
+    fn build(
+        text: &str,
+        base_link: Option<String>,
+        tip_link: Option<String>,
+        tip_offset: [f64; 3],
+        ignore_meshes: bool,
+    ) -> PyResult<Self> {
+        let spec = ChainSpec {
+            base_link,
+            tip_link,
+            tip_offset,
+            ignore_meshes,
+        };
+        let chain = Chain::from_urdf_str(text, &spec).map_err(to_py)?;
+        Ok(Self {
+            arm: Arc::new(Arm::new(chain).map_err(to_py)?),
+        })
+    }
+
+    /// `query` applied to each row of an (M, dof) array.
+    fn per_config<'py, T: numpy::Element>(
+        &self,
+        py: Python<'py>,
+        qs: &PyReadonlyArray2<'py, f64>,
+        query: impl Fn(&[f64]) -> Result<T, Error>,
+    ) -> PyResult<Bound<'py, PyArray1<T>>> {
+        let (_, data) = rows("q", qs, self.arm.dof())?;
+        let out: Result<Vec<T>, Error> = data.chunks(self.arm.dof()).map(query).collect();
+        Ok(PyArray1::from_vec(py, out.map_err(to_py)?))
+    }
+
+    fn q<'a>(&self, q: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+        let q = slice("q", q)?;
+        self.arm.chain.check_q(q).map_err(to_py)?;
+        Ok(q)
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    #[staticmethod]
+    #[pyo3(signature = (text, base_link = None, tip_link = None, tip_offset = [0.0, 0.0, 0.0], ignore_meshes = false))]
+    fn from_urdf_string(
+        text: &str,
+        base_link: Option<String>,
+        tip_link: Option<String>,
+        tip_offset: [f64; 3],
+        ignore_meshes: bool,
+    ) -> PyResult<Self> {
+        Self::build(text, base_link, tip_link, tip_offset, ignore_meshes)
+    }
+
+    #[staticmethod]
+    fn hoap3_urdf() -> &'static str {
+        HOAP3_URDF
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.arm.chain.name.clone()
+    }
+
+    #[getter]
+    fn dof(&self) -> usize {
+        self.arm.dof()
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.arm.chain.joint_names()
+    }
+
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.arm
+            .chain
+            .links
+            .iter()
+            .map(|l| l.name.clone())
+            .collect()
+    }
+
+    #[getter]
+    fn collision_links(&self) -> Vec<String> {
+        self.arm.collision_links()
+    }
+
+    #[getter]
+    fn ignored_mesh_links(&self) -> Vec<String> {
+        self.arm.chain.ignored_mesh_links.clone()
+    }
+
+    #[getter]
+    fn lower(&self) -> Vec<f64> {
+        self.arm.chain.lower.clone()
+    }
+
+    #[getter]
+    fn upper(&self) -> Vec<f64> {
+        self.arm.chain.upper.clone()
+    }
+
+    #[getter]
+    fn tip_offset(&self) -> [f64; 3] {
+        self.arm.chain.tip_offset.into()
+    }
+
+    /// The 4 x 4 pose of the hand frame.
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pose = self.arm.chain.fk(self.q(&q)?).map_err(to_py)?;
+        matrix(py, homogeneous(&pose), 4, 4)
+    }
+
+    /// 4 x 4 world poses of every link of the chain, base first.
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let poses = self.arm.chain.link_poses(self.q(&q)?).map_err(to_py)?;
+        let flat: Vec<f64> = poses.iter().flat_map(homogeneous).collect();
+        PyArray1::from_vec(py, flat).reshape([poses.len(), 4, 4])
+    }
+
+    /// Hand points of many configurations, (M, dof) -> (M, 3).
+    fn hand_positions<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (m, data) = rows("q", &qs, self.arm.dof())?;
+        let chain = &self.arm.chain;
+        let mut poses = vec![Isometry3::identity(); chain.links.len()];
+        let mut out = Vec::with_capacity(3 * m);
+        for q in data.chunks(chain.dof()) {
+            chain.check_q(q).map_err(to_py)?;
+            chain.link_poses_into(q, &mut poses);
+            out.extend_from_slice(chain.hand_pose_from(&poses).translation.vector.as_slice());
+        }
+        matrix(py, out, m, 3)
+    }
+
+    /// The 3 x dof position Jacobian of the hand point.
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let jac = self.arm.chain.jacobian(self.q(&q)?).map_err(to_py)?;
+        matrix(py, jac, 3, self.arm.dof())
+    }
+
+    /// Damped least-squares IK: (q, reached, residual, iterations).
+    #[pyo3(signature = (target, q0, tolerance, max_iterations, damping, restarts))]
+    // The arguments are the Python call's.
+    #[allow(clippy::too_many_arguments)]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        target: [f64; 3],
+        q0: PyReadonlyArray1<'py, f64>,
+        tolerance: f64,
+        max_iterations: usize,
+        damping: f64,
+        restarts: usize,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, f64, usize)> {
+        let opts = IkOptions {
+            tolerance,
+            max_iterations,
+            damping,
+            restarts,
+        };
+        let sol = self
+            .arm
+            .chain
+            .ik(&target, self.q(&q0)?, &opts)
+            .map_err(to_py)?;
+        ik_tuple(py, sol)
+    }
+
+    /// IK resolving redundancy toward `rest`: (q, reached, residual, iterations).
+    #[pyo3(signature = (target, q0, rest, gain, tolerance, max_iterations, damping))]
+    // The arguments are the Python call's.
+    #[allow(clippy::too_many_arguments)]
+    fn ik_posture<'py>(
+        &self,
+        py: Python<'py>,
+        target: [f64; 3],
+        q0: PyReadonlyArray1<'py, f64>,
+        rest: PyReadonlyArray1<'py, f64>,
+        gain: f64,
+        tolerance: f64,
+        max_iterations: usize,
+        damping: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, f64, usize)> {
+        let posture = PostureOptions {
+            solver: IkOptions {
+                tolerance,
+                max_iterations,
+                damping,
+                restarts: 0,
+            },
+            gain,
+        };
+        let sol = self
+            .arm
+            .chain
+            .ik_posture(&target, self.q(&q0)?, slice("rest", &rest)?, &posture)
+            .map_err(to_py)?;
+        ik_tuple(py, sol)
+    }
+
+    /// Whether each configuration (M, dof) touches an obstacle of the scene.
+    fn in_collision<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        self.per_config(py, &qs, |q| self.arm.in_collision(q, &scene.scene))
+    }
+
+    /// Smallest link-obstacle distance of each configuration (M, dof).
+    fn distance<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.per_config(py, &qs, |q| self.arm.distance(q, &scene.scene))
+    }
+
+    /// Whether each configuration's hand point is inside a forbidden volume.
+    fn hand_in_forbidden<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        self.per_config(py, &qs, |q| self.arm.hand_in_forbidden(q, &scene.scene))
+    }
+
+    /// (link, obstacle) pairs in contact at one configuration.
+    fn touches(
+        &self,
+        q: PyReadonlyArray1<'_, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Vec<(String, String)>> {
+        let touches = self.arm.touches(self.q(&q)?, &scene.scene).map_err(to_py)?;
+        Ok(touches.into_iter().map(|t| (t.link, t.obstacle)).collect())
+    }
+}
+
+type BodySpec = (String, String, Vec<f64>, [f64; 3], [f64; 3]);
+
+fn body(spec: &BodySpec) -> PyResult<Body> {
+    let (name, kind, dims, center, rpy) = spec;
+    let need = |n: usize| -> PyResult<()> {
+        if dims.len() == n {
+            Ok(())
+        } else {
+            Err(PyValueError::new_err(format!(
+                "{kind} {name:?} needs {n} dimensions, got {}",
+                dims.len()
+            )))
+        }
+    };
+    let shape = match kind.as_str() {
+        "box" => {
+            need(3)?;
+            Primitive::Box {
+                half_extents: Vector3::new(dims[0], dims[1], dims[2]) * 0.5,
+            }
+        }
+        "sphere" => {
+            need(1)?;
+            Primitive::Sphere { radius: dims[0] }
+        }
+        "cylinder" => {
+            need(2)?;
+            Primitive::Cylinder {
+                radius: dims[0],
+                length: dims[1],
+            }
+        }
+        "capsule" => {
+            need(2)?;
+            Primitive::Capsule {
+                radius: dims[0],
+                length: dims[1],
+            }
+        }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown shape kind {other:?}"
+            )))
+        }
+    };
+    Body::new(name.clone(), shape, *center, *rpy)
+        .map_err(|e| PyValueError::new_err(format!("{kind} {name:?}: {e}")))
+}
+
+/// Obstacles and forbidden volumes: each (name, kind, dims, center, rpy).
+#[pyclass(name = "Scene", module = "reachrl._core", frozen)]
+pub(crate) struct PyScene {
+    pub(crate) scene: Arc<Scene>,
+}
+
+#[pymethods]
+impl PyScene {
+    #[new]
+    #[pyo3(signature = (obstacles, forbidden))]
+    fn new(obstacles: Vec<BodySpec>, forbidden: Vec<BodySpec>) -> PyResult<Self> {
+        let obs: PyResult<Vec<Body>> = obstacles.iter().map(body).collect();
+        let forb: PyResult<Vec<Body>> = forbidden.iter().map(body).collect();
+        let scene = Scene::new(&obs?, &forb?).map_err(to_py)?;
+        Ok(Self {
+            scene: Arc::new(scene),
+        })
+    }
+
+    fn in_forbidden(&self, point: [f64; 3]) -> bool {
+        self.scene.in_forbidden(&point.into())
+    }
+}
+
+fn ik_tuple(
+    py: Python<'_>,
+    sol: IkResult,
+) -> PyResult<(Bound<'_, PyArray1<f64>>, bool, f64, usize)> {
+    Ok((
+        PyArray1::from_vec(py, sol.q),
+        sol.reached,
+        sol.residual,
+        sol.iterations,
+    ))
+}

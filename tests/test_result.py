@@ -1,0 +1,52 @@
+"""A learner's typed result: everything the core knows crosses the language
+boundary, and a saved result loads back bit for bit."""
+
+import numpy as np
+import pytest
+
+from reachrl import LearningResult, NACConfig, learn
+from reachrl.experiments import RunStore
+
+
+@pytest.fixture(scope="module")
+def result(blocked_reach):
+    return learn(blocked_reach, NACConfig(max_trials=400), seed=3, learner=2)
+
+
+def test_the_result_carries_the_cores_trajectories(result, blocked_reach):
+    t = result.ds_trajectory
+    n, s = blocked_reach.ds.n_samples, blocked_reach.ds.dof
+    assert t.positions.shape == t.velocities.shape == (n, s) and t.blocked.shape == (n - 1,)
+    # the core's velocities are its executed steps, not a difference rebuilt later
+    np.testing.assert_allclose(t.velocities[1:], np.diff(t.positions, axis=0) / blocked_reach.ds.dt, atol=1e-9)
+    assert result.ds_distance == pytest.approx(np.linalg.norm(t.positions[-1] - blocked_reach.goal), abs=1e-15)
+    assert (result.seed, result.learner) == (3, 2)
+    # the learner's rollouts reproduce: the final DS path is the task's rollout of the learned means
+    again = blocked_reach.rollout(result.means)
+    np.testing.assert_array_equal(again.positions, t.positions)
+    np.testing.assert_array_equal(again.blocked, t.blocked)
+
+
+def test_save_and_load_round_trip_every_field(result, tmp_path):
+    path = result.save(tmp_path / "r.npz")
+    back = LearningResult.load(path)
+    for name in ("success", "trials", "updates", "ds_distance", "modulation_distance", "wall_time", "seed", "learner"):
+        assert getattr(back, name) == getattr(result, name), name
+    for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means", "ds_hand", "modulation_hand"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(result, name), err_msg=name)
+    for name in ("ds_trajectory", "modulation_trajectory"):
+        a, b = getattr(back, name), getattr(result, name)
+        for field in ("times", "positions", "velocities", "blocked", "goal"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{name}.{field}")
+    # the experiments' store keeps the same file
+    store = RunStore(tmp_path / "runs")
+    store.save("one", result)
+    assert LearningResult.load(store.path("one")).trials == result.trials
+
+
+def test_a_file_of_another_format_is_refused(result, tmp_path):
+    arrays = result.to_arrays()
+    arrays["format_version"] = np.array(99)
+    np.savez(tmp_path / "old.npz", **arrays)
+    with pytest.raises(ValueError, match="format version 99"):
+        LearningResult.load(tmp_path / "old.npz")
