@@ -4,7 +4,8 @@
 
 1. One rollout of the modulated dynamical system (the box task's movement,
    4 joints, 100 steps, free space): reachrl's Rust core through the public
-   Python API, one call a rollout and 256 in one ``rollout_many`` call; the plain NumPy reference of the tests (a per-step loop); and
+   Python API, one call a rollout and 256 in one ``rollout_many`` call; the
+   plain NumPy reference of the tests (a per-step loop); and
    a NumPy implementation that advances 256 rollouts in lockstep with
    vectorised arrays (the best a NumPy user could do), per rollout.
 2. The same rollouts in the box task's scene (collision-tested every step),
@@ -46,7 +47,7 @@ def best_of(fn, repeat: int = 5, number: int = 1) -> float:
 
 
 def lockstep(starts, goal, u, alpha, beta, dt, T, qmin, qmax):
-    """SPEC 3 for M rollouts at once (free space): arrays (M, s) per step."""
+    """The rollout of eq 8-14 for M rollouts at once (free space): arrays (M, s) per step."""
     xs = np.array(starts, dtype=float)
     vs = np.zeros_like(xs)
     mean, span = (qmin + qmax) / 2, qmax - qmin
@@ -76,7 +77,9 @@ def main() -> None:
     rows = []
 
     rust = best_of(lambda: ds.rollout(start, goal, u), repeat=7, number=200)
-    loop = best_of(lambda: ref.rollout(start, goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1]), repeat=5, number=5)
+    loop = best_of(
+        lambda: ref.rollout(start, goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1]), repeat=5, number=5
+    )
     M = 256
     starts = np.tile(start, (M, 1)) + np.random.default_rng(0).normal(scale=1e-3, size=(M, 4))
     batch = best_of(lambda: lockstep(starts, goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1]), repeat=5) / M
@@ -97,7 +100,10 @@ def main() -> None:
     learner = np.median([learn(task, NACConfig(), seed=s).wall_time for s in range(30)])
     rows.append(("box learner to success, ds+rl (median of 30, in-core time)", learner, None, None))
 
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.system()} {platform.release()}, Python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}"
+    )
     print(f"{'measure':60s} {'reachrl':>12s} {'NumPy loop':>12s} {'NumPy x256':>12s} {'loop/ours':>10s} {'batch/ours':>10s}")
     for name, ours, a, b in rows:
         fmt = lambda v: f"{v * 1e6:10.1f}us" if v is not None else f"{'-':>12s}"

@@ -7,7 +7,6 @@ Python. Run from the repository root after changing the task:
 
 from pathlib import Path
 
-
 from reachrl import tasks
 from reachrl.config import default_config
 

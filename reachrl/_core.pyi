@@ -7,18 +7,35 @@ thin bindings it wraps. Every function raises ``ValueError`` (or its subclass
 this file against the built extension.
 """
 
-from typing import Any, Literal
+from typing import Any, Literal, final
 
 import numpy as np
 from numpy.typing import NDArray
 
-F64 = NDArray[np.float64]
-Contact = Literal["slide", "freeze"]
-RolloutMode = Literal["ds", "modulation"]
-RewardKind = Literal["reach", "forbidden"]
+__all__ = [
+    "DynamicalSystem",
+    "Robot",
+    "Scene",
+    "NacConfig",
+    "Task",
+    "LearningResult",
+    "BatchRun",
+    "learn",
+    "URDFError",
+    "gamma",
+    "joint_limit_factor",
+    "defaults",
+    "options",
+]
+
+_F64 = NDArray[np.float64]
+_Contact = Literal["slide", "freeze"]
+_RolloutMode = Literal["ds", "modulation"]
+_RewardKind = Literal["reach", "forbidden"]
 
 class URDFError(ValueError): ...
 
+@final
 class DynamicalSystem:
     def __new__(
         cls,
@@ -28,7 +45,7 @@ class DynamicalSystem:
         duration: float,
         lower: list[float],
         upper: list[float],
-        contact: Contact,
+        contact: _Contact,
     ) -> DynamicalSystem: ...
     @property
     def n_samples(self) -> int: ...
@@ -36,23 +53,24 @@ class DynamicalSystem:
     def dof(self) -> int: ...
     def rollout(
         self,
-        start: F64,
-        goal: F64,
-        modulation: F64,
-        mode: RolloutMode,
+        start: _F64,
+        goal: _F64,
+        modulation: _F64,
+        mode: _RolloutMode,
         robot: Robot | None = None,
         scene: Scene | None = None,
-    ) -> tuple[F64, F64, NDArray[np.bool_]]: ...
+    ) -> tuple[_F64, _F64, NDArray[np.bool_]]: ...
     def rollout_many(
         self,
-        starts: F64,
-        goals: F64,
-        modulations: F64,
-        mode: RolloutMode,
+        starts: _F64,
+        goals: _F64,
+        modulations: _F64,
+        mode: _RolloutMode,
         robot: Robot | None = None,
         scene: Scene | None = None,
-    ) -> tuple[F64, NDArray[np.bool_]]: ...
+    ) -> tuple[_F64, NDArray[np.bool_]]: ...
 
+@final
 class Robot:
     @staticmethod
     def from_urdf_string(
@@ -82,40 +100,42 @@ class Robot:
     def upper(self) -> list[float]: ...
     @property
     def tip_offset(self) -> tuple[float, float, float]: ...
-    def fk(self, q: F64) -> F64: ...
-    def link_poses(self, q: F64) -> F64: ...
-    def hand_positions(self, qs: F64) -> F64: ...
-    def jacobian(self, q: F64) -> F64: ...
+    def fk(self, q: _F64) -> _F64: ...
+    def link_poses(self, q: _F64) -> _F64: ...
+    def hand_positions(self, qs: _F64) -> _F64: ...
+    def jacobian(self, q: _F64) -> _F64: ...
     def ik(
         self,
         target: tuple[float, float, float],
-        q0: F64,
+        q0: _F64,
         tolerance: float,
         max_iterations: int,
         damping: float,
         restarts: int,
-    ) -> tuple[F64, bool, float, int]: ...
+    ) -> tuple[_F64, bool, float, int]: ...
     def ik_posture(
         self,
         target: tuple[float, float, float],
-        q0: F64,
-        rest: F64,
+        q0: _F64,
+        rest: _F64,
         gain: float,
         tolerance: float,
         max_iterations: int,
         damping: float,
-    ) -> tuple[F64, bool, float, int]: ...
-    def in_collision(self, qs: F64, scene: Scene) -> NDArray[np.bool_]: ...
-    def distance(self, qs: F64, scene: Scene) -> F64: ...
-    def hand_in_forbidden(self, qs: F64, scene: Scene) -> NDArray[np.bool_]: ...
-    def touches(self, q: F64, scene: Scene) -> list[tuple[str, str]]: ...
+    ) -> tuple[_F64, bool, float, int]: ...
+    def in_collision(self, qs: _F64, scene: Scene) -> NDArray[np.bool_]: ...
+    def distance(self, qs: _F64, scene: Scene) -> _F64: ...
+    def hand_in_forbidden(self, qs: _F64, scene: Scene) -> NDArray[np.bool_]: ...
+    def touches(self, q: _F64, scene: Scene) -> list[tuple[str, str]]: ...
 
-BodySpec = tuple[str, str, list[float], tuple[float, float, float], tuple[float, float, float]]
+_BodySpec = tuple[str, str, list[float], tuple[float, float, float], tuple[float, float, float]]
 
+@final
 class Scene:
-    def __new__(cls, obstacles: list[BodySpec], forbidden: list[BodySpec]) -> Scene: ...
+    def __new__(cls, obstacles: list[_BodySpec], forbidden: list[_BodySpec]) -> Scene: ...
     def in_forbidden(self, point: tuple[float, float, float]) -> bool: ...
 
+@final
 class NacConfig:
     def __new__(
         cls,
@@ -138,24 +158,26 @@ class NacConfig:
         epsilon_r: float,
     ) -> NacConfig: ...
 
+@final
 class Task:
     def __new__(
         cls,
         ds: DynamicalSystem,
         robot: Robot | None,
         scene: Scene | None,
-        h: F64,
-        c: F64,
-        sigma: F64,
-        mu: F64,
-        component_cov: F64,
+        h: _F64,
+        c: _F64,
+        sigma: _F64,
+        mu: _F64,
+        component_cov: _F64,
         start: list[float],
         goal: list[float],
-        reward: RewardKind,
+        reward: _RewardKind,
         weights: tuple[float, float, float] | list[float],
     ) -> Task: ...
-    def probe_trial(self, config: NacConfig, normals: F64) -> tuple[F64, float, list[F64]]: ...
+    def probe_trial(self, config: NacConfig, normals: _F64) -> tuple[_F64, float, list[_F64]]: ...
 
+@final
 class LearningResult:
     @property
     def success(self) -> bool: ...
@@ -164,29 +186,29 @@ class LearningResult:
     @property
     def updates(self) -> int: ...
     @property
-    def rewards(self) -> F64: ...
+    def rewards(self) -> _F64: ...
     @property
     def evaluation_trials(self) -> NDArray[np.int64]: ...
     @property
-    def evaluation_rewards(self) -> F64: ...
+    def evaluation_rewards(self) -> _F64: ...
     @property
-    def means(self) -> F64: ...
+    def means(self) -> _F64: ...
     @property
-    def ds_positions(self) -> F64: ...
+    def ds_positions(self) -> _F64: ...
     @property
-    def ds_velocities(self) -> F64: ...
+    def ds_velocities(self) -> _F64: ...
     @property
     def ds_blocked(self) -> NDArray[np.bool_]: ...
     @property
-    def modulation_positions(self) -> F64: ...
+    def modulation_positions(self) -> _F64: ...
     @property
-    def modulation_velocities(self) -> F64: ...
+    def modulation_velocities(self) -> _F64: ...
     @property
     def modulation_blocked(self) -> NDArray[np.bool_]: ...
     @property
-    def ds_hand(self) -> F64 | None: ...
+    def ds_hand(self) -> _F64 | None: ...
     @property
-    def modulation_hand(self) -> F64 | None: ...
+    def modulation_hand(self) -> _F64 | None: ...
     @property
     def ds_distance(self) -> float: ...
     @property
@@ -196,6 +218,7 @@ class LearningResult:
 
 def learn(task: Task, config: NacConfig, seed: int, learner: int) -> LearningResult: ...
 
+@final
 class BatchRun:
     def __new__(
         cls,

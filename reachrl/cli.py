@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
 from . import experiments, plots, tasks
-from .config import ConfigError, default_config, load_config
+from .config import Config, ConfigError, TaskName, default_config, load_config
 from .nac import Interrupted, learn
 from .results import write_json, write_npz
 
@@ -39,7 +39,7 @@ experiments (the paper's section 3, synthetic demonstrations):
   all       all of the above, each under OUT/<name>"""
 
 
-def _config(args: argparse.Namespace, task: str):
+def _config(args: argparse.Namespace, task: TaskName) -> Config:
     if args.config is None:
         return default_config(task)
     cfg = load_config(args.config, task=task)
@@ -58,8 +58,8 @@ def _demo(args: argparse.Namespace) -> int:
     build = time.perf_counter() - t0
     unlearned = task.rollout()
     res = learn(task, cfg.nac, seed=args.seed)
-    hand_goal = task.robot.hand_position(task.goal)
-    ds_hand_error = float(np.linalg.norm(res.ds_hand[-1] - hand_goal))
+    hand_goal = task.hand_path(task.goal)[0]
+    ds_hand_error = float(np.linalg.norm(task.hand_path(res.ds_trajectory.positions)[-1] - hand_goal))
     summary = {
         "command": f"demo {args.task}",
         "seed": args.seed,
@@ -74,12 +74,22 @@ def _demo(args: argparse.Namespace) -> int:
         "means": res.means,
     }
     write_json(out / f"demo_{args.task}.json", summary)
-    write_npz(out / f"demo_{args.task}.npz", rewards=res.rewards, ds_positions=res.ds_trajectory.positions, ds_hand=res.ds_hand, modulation_hand=res.modulation_hand)
-    record = {"trials": res.trials, "ds_hand": res.ds_hand, "modulation_hand": res.modulation_hand}
-    plots.fig6(task, task.robot.hand_position(unlearned.positions), record, record, path=out / f"demo_{args.task}")
+    write_npz(
+        out / f"demo_{args.task}.npz",
+        rewards=res.rewards,
+        ds_positions=res.ds_trajectory.positions,
+        ds_hand=res.ds_hand,
+        modulation_hand=res.modulation_hand,
+    )
+    plots.fig6(task, task.hand_path(unlearned.positions), res.to_arrays(), None, path=out / f"demo_{args.task}")
     print(f"{args.task} task, mode {cfg.nac.mode}, seed {args.seed}")
-    print(f"  unlearned movement ends {unlearned.final_distance:.3f} rad from the goal (blocked: {bool(unlearned.blocked.any())})")
-    print(f"  {'solved' if res.success else 'NOT solved'} after {res.trials} trials ({res.updates} updates) in {1000 * res.wall_time:.1f} ms")
+    print(
+        f"  unlearned movement ends {unlearned.final_distance:.3f} rad from the goal (blocked: {bool(unlearned.blocked.any())})"
+    )
+    print(
+        f"  {'solved' if res.success else 'NOT solved'} after {res.trials} trials ({res.updates} updates) "
+        f"in {1000 * res.wall_time:.1f} ms"
+    )
     print(f"  learned movement ends {res.ds_trajectory.final_distance:.4f} rad / {1000 * ds_hand_error:.1f} mm from the goal")
     print(f"  saved {out / f'demo_{args.task}.json'} and {out / f'demo_{args.task}.png'}")
     return 0 if res.success else 1
@@ -92,8 +102,19 @@ def _demo_ds(out: Path) -> int:
     ds = DynamicalSystem(joint_limits=np.radians([[-90, 150], [-95, 0], [-90, 90], [-114, 0]]))
     start, goal = np.radians([40.0, -10.0, 0.0, -20.0]), np.radians([10.0, -40.0, 20.0, -80.0])
     traj = ds.rollout(start, goal)
-    write_json(out / "demo_ds.json", {"command": "demo ds", "start": start, "goal": goal, "final_position": traj.final_position, "final_distance": traj.final_distance})
-    print(f"DS rollout of {ds.n_samples - 1} steps ends {traj.final_distance:.5f} rad from the goal; saved {out / 'demo_ds.json'}")
+    write_json(
+        out / "demo_ds.json",
+        {
+            "command": "demo ds",
+            "start": start,
+            "goal": goal,
+            "final_position": traj.final_position,
+            "final_distance": traj.final_distance,
+        },
+    )
+    print(
+        f"DS rollout of {ds.n_samples - 1} steps ends {traj.final_distance:.5f} rad from the goal; saved {out / 'demo_ds.json'}"
+    )
     return 0
 
 
@@ -105,10 +126,19 @@ def _experiment(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         summary = experiments.run(
-            args.name, out, config, seed=args.seed, threads=args.threads, runs=args.runs, quick=args.quick, progress=not args.no_progress
+            args.name,
+            out,
+            config,
+            seed=args.seed,
+            threads=args.threads,
+            runs=args.runs,
+            quick=args.quick,
+            progress=not args.no_progress,
         )
     except Interrupted as exc:
-        print(f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr)
+        print(
+            f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
+        )
         return 130
     print(_describe(args.name, summary))
     print(f"  {time.perf_counter() - t0:.1f} s; results in {out}")
@@ -117,7 +147,10 @@ def _experiment(args: argparse.Namespace) -> int:
 
 def _describe(name: str, s: dict) -> str:
     def line(label: str, st: dict) -> str:
-        return f"  {label}: {st['solved']}/{st['runs']} solved, median {st['median_trials']:.0f}, mean {st['mean_trials']:.0f} trials"
+        return (
+            f"  {label}: {st['solved']}/{st['runs']} solved, median {st['median_trials']:.0f}, "
+            f"mean {st['mean_trials']:.0f} trials"
+        )
 
     if name == "all":
         return "all experiments: " + ", ".join(f"{k} {v:.0f} s" for k, v in s["parts"].items())
@@ -144,7 +177,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one learner on a task with its shipped (or --config) settings and save the result.",
         formatter_class=_Formatter,
     )
-    demo.add_argument("task", choices=["box", "chess", "ds"], help="box: the box task; chess: the chess task from the right; ds: one rollout of the dynamical system")
+    demo.add_argument(
+        "task",
+        choices=["box", "chess", "ds"],
+        help="box: the box task; chess: the chess task from the right; ds: one rollout of the dynamical system",
+    )
     demo.add_argument("--out", metavar="DIR", help="where results go (default ./results/demo)")
     demo.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     demo.add_argument("--config", metavar="FILE.toml", help="settings over the task's defaults (see reachrl/configs/)")
@@ -157,7 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXPERIMENT_HELP,
         formatter_class=_Formatter,
     )
-    exp.add_argument("name", choices=[*experiments.EXPERIMENTS, "all"], metavar="NAME", help="fig7, fig8, fig9, fig15, fig13, variants or all")
+    exp.add_argument(
+        "name", choices=[*experiments.EXPERIMENTS, "all"], metavar="NAME", help="fig7, fig8, fig9, fig15, fig13, variants or all"
+    )
     exp.add_argument("--runs", type=int, metavar="N", help="learners per point (default: the paper's counts)")
     exp.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
     exp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")

@@ -19,13 +19,15 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 from ._defaults import DEFAULTS, OPTIONS
+from .ds import ContactModel
 from .gmr import REG_COVAR
 from .nac import NACConfig
 
 TaskName = Literal["box", "chess"]
+T = TypeVar("T")
 
 
 class ConfigError(ValueError):
@@ -43,10 +45,10 @@ def _check_type(section: str, name: str, value: Any, expected: Any) -> None:
         raise ConfigError(f"[{section}] {name} must be {expected.__name__}, got {type(value).__name__} {value!r}")
 
 
-def _build(cls, section: str, data: dict[str, Any]):
+def _build(cls: type[T], section: str, data: dict[str, Any]) -> T:
     if not isinstance(data, dict):
         raise ConfigError(f"[{section}] must be a table")
-    known = {f.name: f for f in fields(cls)}
+    known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]  # every T here is a dataclass
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(f"[{section}] unknown key(s) {unknown}; known keys: {sorted(known)}")
@@ -101,7 +103,7 @@ class DSConfig:
 
     alpha: float = DEFAULTS["ds"]["alpha"]
     beta: float = DEFAULTS["ds"]["beta"]
-    contact: str = DEFAULTS["ds"]["contact"]
+    contact: ContactModel = DEFAULTS["ds"]["contact"]
 
     def __post_init__(self) -> None:
         _positive("ds", self, "alpha", "beta")
@@ -138,7 +140,7 @@ class Config:
     nac: NACConfig = field(default_factory=NACConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
 
-    def replace(self, **changes: Any) -> "Config":
+    def replace(self, **changes: Any) -> Config:
         return replace(self, **changes)
 
 

@@ -1,4 +1,4 @@
-"""Demonstrated movements (SPEC section 2): joint-angle trajectories sampled
+"""Demonstrated movements (paper section 2.1): joint-angle trajectories sampled
 every ``dt``, time-normalised to a common duration, and their velocities, the
 training data of the Gaussian mixture model."""
 
@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import csv
 import os
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -51,9 +51,7 @@ class Demonstrations:
             if a.shape[0] < 2:
                 raise ValueError(f"demonstration {i} has {a.shape[0]} sample(s); at least 2 are needed")
             if arrays and a.shape[1] != arrays[0].shape[1]:
-                raise ValueError(
-                    f"demonstration {i} has {a.shape[1]} joints but demonstration 0 has {arrays[0].shape[1]}"
-                )
+                raise ValueError(f"demonstration {i} has {a.shape[1]} joints but demonstration 0 has {arrays[0].shape[1]}")
             bad = np.argwhere(~np.isfinite(a))
             if len(bad):
                 r, c = bad[0]
@@ -93,7 +91,7 @@ class Demonstrations:
         T = self.mean_duration if duration is None else float(duration)
         return int(round(T / self.dt)) + 1
 
-    # -- time normalisation (SPEC 2) ------------------------------------------
+    # -- time normalisation --------------------------------------------------
     def normalized(self, duration: float | None = None) -> Float:
         """All demonstrations resampled to ``N`` samples over the common
         duration ``T`` (default: the mean duration) by linear interpolation on
@@ -112,7 +110,7 @@ class Demonstrations:
 
     def times(self, duration: float | None = None) -> Float:
         """The common time grid ``n * dt``, shape (N,)."""
-        return np.arange(self.n_samples(duration)) * self.dt
+        return np.arange(self.n_samples(duration), dtype=np.float64) * self.dt
 
     def velocities(self, duration: float | None = None) -> Float:
         """Joint velocities of the normalised demonstrations by
@@ -162,7 +160,7 @@ class Demonstrations:
         raise ValueError(f"unknown demonstration file type {path.suffix!r}: use .npz or .csv")
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "Demonstrations":
+    def load(cls, path: str | os.PathLike[str]) -> Demonstrations:
         """Read a file written by :meth:`save` (``.npz`` or ``.csv``)."""
         path = Path(path)
         if not path.exists():
@@ -179,7 +177,7 @@ class Demonstrations:
         raise ValueError(f"unknown demonstration file type {path.suffix!r}: use .npz or .csv")
 
     @classmethod
-    def _from_csv(cls, path: Path) -> "Demonstrations":
+    def _from_csv(cls, path: Path) -> Demonstrations:
         with open(path, newline="") as fh:
             rows = list(csv.reader(fh))
         if not rows or rows[0][:2] != ["demo", "t"] or len(rows[0]) < 3:
@@ -191,18 +189,18 @@ class Demonstrations:
             raise ValueError(f"{path}: {exc}") from None
         if data.ndim != 2 or data.shape[1] != 2 + len(names):
             raise ValueError(f"{path}: every row needs {2 + len(names)} values")
-        demos, dts = [], []
+        demos, steps = [], []
         for d in np.unique(data[:, 0]):
             block = data[data[:, 0] == d]
             demos.append(block[:, 2:])
-            dts.extend(np.diff(block[:, 1]))
-        dts = np.asarray(dts)
+            steps.extend(np.diff(block[:, 1]))
+        dts = np.asarray(steps)
         if len(dts) == 0 or dts.min() <= 0 or np.ptp(dts) > 1e-9 * max(1.0, dts.max()):
             raise ValueError(f"{path}: the column t must advance by one constant dt in every demonstration")
         return cls(demos, float(dts.mean()), names)
 
     @classmethod
-    def concatenate(cls, groups: Iterable["Demonstrations"]) -> "Demonstrations":
+    def concatenate(cls, groups: Iterable[Demonstrations]) -> Demonstrations:
         """One set from several sets with the same ``dt`` and joints."""
         groups = list(groups)
         if not groups or any(g.dt != groups[0].dt or g.dof != groups[0].dof for g in groups):

@@ -114,7 +114,7 @@ class DynamicalSystem:
         joint_limits: ArrayLike | None = None,
         contact: ContactModel = _DS["contact"],
         dof: int | None = None,
-        robot: "Robot | None" = None,
+        robot: Robot | None = None,
     ) -> None:
         if joint_limits is None and robot is not None:
             joint_limits = robot.joint_limits
@@ -136,7 +136,7 @@ class DynamicalSystem:
         self.alpha, self.beta, self.dt, self.duration = float(alpha), float(beta), float(dt), float(duration)
         self.contact: ContactModel = contact
         self.joint_limits: Float = np.column_stack([lower, upper])
-        self._times = np.arange(self._core.n_samples) * self.dt
+        self._times = np.arange(self._core.n_samples, dtype=np.float64) * self.dt
         self._times.flags.writeable = False
 
     @property
@@ -160,8 +160,8 @@ class DynamicalSystem:
         goal: ArrayLike,
         modulation: ArrayLike | None = None,
         mode: Mode = "ds",
-        robot: "Robot | None" = None,
-        scene: "Scene | None" = None,
+        robot: Robot | None = None,
+        scene: Scene | None = None,
     ) -> Trajectory:
         """Reproduce a movement from rest at ``start``.
 
@@ -196,8 +196,8 @@ class DynamicalSystem:
         goals: ArrayLike,
         modulations: ArrayLike | None = None,
         mode: Mode = "ds",
-        robot: "Robot | None" = None,
-        scene: "Scene | None" = None,
+        robot: Robot | None = None,
+        scene: Scene | None = None,
     ) -> tuple[Float, NDArray[np.bool_]]:
         """Many rollouts in one call (the GIL released, no Python per rollout).
 

@@ -14,14 +14,15 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from . import plots, tasks
-from .config import Config, ExperimentConfig, default_config
+from .config import Config, ExperimentConfig, TaskName, default_config
 from .nac import LearningResult, NACConfig, Task, learn_many
 from .results import read_json, write_json, write_npz
 from .scene import Box
@@ -102,8 +103,15 @@ class Settings:
     def experiment(self) -> ExperimentConfig:
         e = self.config.experiment
         if self.quick:
-            e = replace(e, runs=min(e.runs, 3), grid=min(e.grid, 3), grid_runs=min(e.grid_runs, 2), starts=min(e.starts, 5),
-                        sweep_runs=min(e.sweep_runs, 3), chess_runs=min(e.chess_runs, 3))
+            e = replace(
+                e,
+                runs=min(e.runs, 3),
+                grid=min(e.grid, 3),
+                grid_runs=min(e.grid_runs, 2),
+                starts=min(e.starts, 5),
+                sweep_runs=min(e.sweep_runs, 3),
+                chess_runs=min(e.chess_runs, 3),
+            )
         if self.runs is not None:
             e = replace(e, runs=self.runs, grid_runs=self.runs, sweep_runs=self.runs, chess_runs=self.runs)
         return e
@@ -137,7 +145,7 @@ def _finish(out: Path, name: str, summary: dict, arrays: dict) -> dict:
     return summary
 
 
-def _settings_dict(s: Settings, **extra) -> dict:
+def _settings_dict(s: Settings, **extra: Any) -> dict[str, Any]:
     return {"seed": s.seed, "quick": s.quick, "nac": s.nac.to_dict(), "experiment": vars(s.experiment), **extra}
 
 
@@ -160,7 +168,8 @@ def fig7(s: Settings) -> dict:
     t0 = time.perf_counter()
     recs = run_jobs(store, jobs, s.seed, s.threads, s.progress, "fig7")
     dist, conv, rl = recs[: e.runs], recs[e.runs : 2 * e.runs], recs[2 * e.runs :]
-    unlearned = task.robot.hand_position(task.rollout().positions)
+    plate = tasks.default_plate(s.config)
+    unlearned = task.hand_path(task.rollout().positions)
     plots.fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
     plots.fig7(dist, conv, path=out / "fig7")
     summary = {
@@ -168,7 +177,10 @@ def fig7(s: Settings) -> dict:
         "convergence_stop": _stats(conv, cfg_c.max_trials),
         "rl_alone": _stats(rl, cfg_rl.max_trials),
         "final_reward_convergence_mean": float(np.mean([r["rewards"][-1] for r in conv])),
-        "plate": {"center": list(map(float, task.scene.obstacles[-1].center)), "yaw_deg": float(np.degrees(task.scene.obstacles[-1].rpy[2]))},
+        "plate": {
+            "center": list(map(float, plate.center)),
+            "yaw_deg": float(np.degrees(plate.rpy[2])),
+        },
         "wall_time_s": time.perf_counter() - t0,
         "settings": _settings_dict(s),
     }
@@ -204,13 +216,13 @@ def fig8(s: Settings) -> dict:
     cfg = s.config
     positions = fig8_positions(tasks.default_plate(cfg), e.grid, e.grid_step)
     jobs, valid = [], []
-    for p, (side, up, plate) in enumerate(positions):
+    for p, (_, _, plate) in enumerate(positions):
         try:
             task = tasks.box_task(obstacle=plate, config=cfg)
         except ValueError:  # the start is inside the moved plate
             valid.append(False)
             continue
-        if task.robot.in_collision(task.goal, task.scene):
+        if task.in_collision(task.goal):
             valid.append(False)
             continue
         valid.append(True)
@@ -241,7 +253,9 @@ def fig8(s: Settings) -> dict:
 
 
 # -- start sweeps: Figs 9-11, 15 (box) and 12-14 (chess) ------------------------
-def _sweep(s: Settings, name: str, make_task: Callable[[np.ndarray], Task], starts: np.ndarray, runs: int, cfg: NACConfig) -> tuple[list[list[dict]], list[Task]]:
+def _sweep(
+    s: Settings, name: str, make_task: Callable[[np.ndarray], Task], starts: np.ndarray, runs: int, cfg: NACConfig
+) -> tuple[list[list[dict]], list[Task]]:
     task_list = [make_task(st) for st in starts]
     jobs = [Job(f"start{i + 1:02d}_{r:03d}", t, cfg, i * 1000 + r) for i, t in enumerate(task_list) for r in range(runs)]
     recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, name)
@@ -265,7 +279,9 @@ def box_sweep(s: Settings, mode: str) -> dict:
     sel = _selected(len(starts))
     key = "modulation_hand" if mode == "rl" else "ds_hand"
     plots.sweep_statistics(groups, title=f"box task, {mode}: trials to a solution", path=s.out / name)
-    plots.trajectory_panels(task_list, groups, sel, key, title=f"box task, {mode}", path=s.out / ("fig10" if mode == "rl" else "fig15_paths"))
+    plots.trajectory_panels(
+        task_list, groups, sel, key, title=f"box task, {mode}", path=s.out / ("fig10" if mode == "rl" else "fig15_paths")
+    )
     plots.histograms(groups, sel, cfg.max_trials, path=s.out / ("fig11" if mode == "rl" else "fig15_hist"))
     clears = [bool(not t.rollout().blocked.any()) for t in task_list]
     all_recs = [r for g in groups for r in g]
@@ -278,7 +294,10 @@ def box_sweep(s: Settings, mode: str) -> dict:
         "wall_time_s": time.perf_counter() - t0,
         "settings": _settings_dict(s),
     }
-    arrays = {"trials": np.array([[r["trials"] for r in g] for g in groups]), "success": np.array([[bool(r["success"]) for r in g] for g in groups])}
+    arrays = {
+        "trials": np.array([[r["trials"] for r in g] for g in groups]),
+        "success": np.array([[bool(r["success"]) for r in g] for g in groups]),
+    }
     return _finish(s.out, name, summary, arrays)
 
 
@@ -304,7 +323,10 @@ def chess_sweep(s: Settings) -> dict:
         "wall_time_s": time.perf_counter() - t0,
         "settings": _settings_dict(s),
     }
-    arrays = {"trials": np.array([[r["trials"] for r in g] for g in groups]), "success": np.array([[bool(r["success"]) for r in g] for g in groups])}
+    arrays = {
+        "trials": np.array([[r["trials"] for r in g] for g in groups]),
+        "success": np.array([[bool(r["success"]) for r in g] for g in groups]),
+    }
     return _finish(s.out, "fig13", summary, arrays)
 
 
@@ -333,11 +355,21 @@ def variants(s: Settings) -> dict:
     recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, "variants")
     rows = {name: _stats(recs[i * e.runs : (i + 1) * e.runs], s.nac.max_trials) for i, name in enumerate(names)}
     plots.variant_bars(rows, path=s.out / "variants")
-    summary = {"variants": rows, "changes": {k: {"nac": a, "ds": b} for k, (a, b) in VARIANTS.items()}, "wall_time_s": time.perf_counter() - t0, "settings": _settings_dict(s)}
-    return _finish(s.out, "variants", summary, {"trials": np.array([[r["trials"] for r in recs[i * e.runs : (i + 1) * e.runs]] for i in range(len(names))])})
+    summary = {
+        "variants": rows,
+        "changes": {k: {"nac": a, "ds": b} for k, (a, b) in VARIANTS.items()},
+        "wall_time_s": time.perf_counter() - t0,
+        "settings": _settings_dict(s),
+    }
+    return _finish(
+        s.out,
+        "variants",
+        summary,
+        {"trials": np.array([[r["trials"] for r in recs[i * e.runs : (i + 1) * e.runs]] for i in range(len(names))])},
+    )
 
 
-EXPERIMENTS: dict[str, tuple[str, Callable[[Settings], dict]]] = {
+EXPERIMENTS: dict[str, tuple[TaskName, Callable[[Settings], dict[str, Any]]]] = {
     "fig7": ("box", fig7),
     "fig8": ("box", fig8),
     "fig9": ("box", lambda s: box_sweep(s, "rl")),
@@ -347,15 +379,22 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[Settings], dict]]] = {
 }
 
 
-def run(name: str, out: str | os.PathLike[str], config: Config | None = None, **kw) -> dict:
+def run(name: str, out: str | os.PathLike[str], config: Config | None = None, **kw: Any) -> dict[str, Any]:
     """Run experiment ``name`` (a key of :data:`EXPERIMENTS`, or "all")
     writing under ``out``; ``config`` defaults to the task's shipped one.
     Keyword arguments go to :class:`Settings` (seed, threads, runs, quick,
     progress)."""
     if name == "all":
         t0 = time.perf_counter()
-        parts = {n: run(n, Path(out) / n, config if config is None or config.task == EXPERIMENTS[n][0] else None, **kw) for n in EXPERIMENTS}
-        summary = {"experiment": "all", "wall_time_s": time.perf_counter() - t0, "parts": {n: p["wall_time_s"] for n, p in parts.items()}}
+        parts = {
+            n: run(n, Path(out) / n, config if config is None or config.task == EXPERIMENTS[n][0] else None, **kw)
+            for n in EXPERIMENTS
+        }
+        summary = {
+            "experiment": "all",
+            "wall_time_s": time.perf_counter() - t0,
+            "parts": {n: p["wall_time_s"] for n, p in parts.items()},
+        }
         write_json(Path(out) / "summary.json", summary)
         return summary
     if name not in EXPERIMENTS:

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -108,7 +109,7 @@ class GMR:
 
     # -- construction --------------------------------------------------------
     @classmethod
-    def from_parameters(cls, priors: ArrayLike, means: ArrayLike, covariances: ArrayLike) -> "GMR":
+    def from_parameters(cls, priors: ArrayLike, means: ArrayLike, covariances: ArrayLike) -> GMR:
         """A model from its parameters: ``priors (K,)``, ``means (K, 1+s)`` and
         ``covariances (K, 1+s, 1+s)`` over ``[t, velocities]``, time first."""
         pri = np.asarray(priors, dtype=np.float64)
@@ -136,7 +137,7 @@ class GMR:
         model.converged = True
         return model
 
-    def fit(self, data: Demonstrations | ArrayLike, duration: float | None = None) -> "GMR":
+    def fit(self, data: Demonstrations | ArrayLike, duration: float | None = None) -> GMR:
         """Fit the mixture by EM on rows ``[t, xi_dot]``: a
         :class:`Demonstrations` (its :meth:`~Demonstrations.training_data`) or
         an ``(M, 1 + s)`` array."""
@@ -180,8 +181,8 @@ class GMR:
         data: Demonstrations | ArrayLike,
         n_components: Iterable[int] = range(2, 11),
         duration: float | None = None,
-        **kwargs,
-    ) -> "GMR":
+        **kwargs: Any,
+    ) -> GMR:
         """Fit one model per K in ``n_components`` and return the one of lowest
         BIC (Bayesian information criterion); ``kwargs`` go to :class:`GMR`."""
         X = cls._data(data, duration)
@@ -215,8 +216,7 @@ class GMR:
         overall = np.cov(X.T) + self.reg_covar * np.eye(d)
         if np.linalg.cond(overall) > 1e14:
             raise ValueError(
-                "EM failed: the training data's covariance is singular (a joint that never moves?); "
-                "use reg_covar > 0"
+                "EM failed: the training data's covariance is singular (a joint that never moves?); use reg_covar > 0"
             )
         weights, means, precisions = np.empty(K), np.empty((K, d)), np.empty((K, d, d))
         for k in range(K):
@@ -233,15 +233,16 @@ class GMR:
         return weights / weights.sum(), means, precisions
 
     # -- queries -------------------------------------------------------------
-    def _check(self) -> None:
-        if self.means is None:
+    def _fitted(self) -> tuple[Float, Float, Float]:
+        """The priors, means and covariances; an error if the model is not fitted."""
+        if self.priors is None or self.means is None or self.covariances is None:
             raise RuntimeError("the model is not fitted: call fit() or build it with from_parameters()")
+        return self.priors, self.means, self.covariances
 
     @property
     def dof(self) -> int:
         """Number of output dimensions s (joints)."""
-        self._check()
-        return self.means.shape[1] - 1
+        return self._fitted()[1].shape[1] - 1
 
     def bic(self, data: Demonstrations | ArrayLike) -> float:
         """Bayesian information criterion of the model on ``data`` (lower is better)."""
@@ -252,19 +253,23 @@ class GMR:
 
     def log_likelihood(self, X: ArrayLike) -> Float:
         """``log p(v)`` of each row of ``X`` under the mixture (eq 1-2)."""
-        self._check()
+        priors, means, covs = self._fitted()
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        comp = np.stack([_log_gauss(X, self.means[k], self.covariances[k]) for k in range(self.n_components)], axis=1)
+        comp = np.stack([_log_gauss(X, means[k], covs[k]) for k in range(self.n_components)], axis=1)
         from scipy.special import logsumexp
 
-        return logsumexp(comp + np.log(self.priors), axis=1)
+        out: Float = logsumexp(comp + np.log(priors), axis=1)
+        return out
 
-    def _conditioning(self):
-        mu_t = self.means[:, 0]
-        s_t = self.covariances[:, 0, 0]
-        mu_x = self.means[:, 1:]
-        s_xt = self.covariances[:, 1:, 0]
-        s_x = self.covariances[:, 1:, 1:]
+    def _conditioning(self) -> tuple[Float, Float, Float, Float, Float]:
+        """Per component: time mean and variance, velocity mean, the slope
+        ``S_k,xdt S_kt^-1`` and the conditional covariance ``S_k``."""
+        _, means, covs = self._fitted()
+        mu_t = means[:, 0]
+        s_t = covs[:, 0, 0]
+        mu_x = means[:, 1:]
+        s_xt = covs[:, 1:, 0]
+        s_x = covs[:, 1:, 1:]
         slope = s_xt / s_t[:, None]  # S_k,xdt S_kt^-1, (K, s)
         cond = s_x - np.einsum("ki,kj->kij", s_xt, s_xt) / s_t[:, None, None]
         return mu_t, s_t, mu_x, slope, cond
@@ -273,15 +278,16 @@ class GMR:
         """``h_k(t)`` (eq 6) for every time, shape (N, K); computed in log
         space, so times far from every component still get finite weights
         (those of the nearest components in the Mahalanobis sense)."""
-        self._check()
+        priors = self._fitted()[0]
         t = as_array(np.atleast_1d(t), "t", (None,))
         mu_t, s_t, *_ = self._conditioning()
-        logp = np.log(self.priors)[None, :] - 0.5 * (
+        logp = np.log(priors)[None, :] - 0.5 * (
             np.log(2 * np.pi * s_t)[None, :] + (t[:, None] - mu_t[None, :]) ** 2 / s_t[None, :]
         )
         from scipy.special import logsumexp
 
-        return np.exp(logp - logsumexp(logp, axis=1, keepdims=True))
+        h: Float = np.exp(logp - logsumexp(logp, axis=1, keepdims=True))
+        return h
 
     def predict(self, t: ArrayLike, covariance: CovarianceForm = "paper") -> tuple[Float, Float]:
         """Expected velocity (eq 5) and its covariance at times ``t``.
@@ -306,7 +312,6 @@ class GMR:
         """The tables ``h (N,K)``, ``c (N,K,s)``, ``Sigma (N,s,s)`` (eq 7) and
         ``mu (K,s)``, plus the components' conditional
         covariances ``S_k (K,s,s)`` that the episodic exploration uses."""
-        self._check()
         t = as_array(np.atleast_1d(t), "t", (None,))
         h = self.responsibilities(t)
         mu_t, _, mu_x, slope, cond = self._conditioning()
@@ -317,19 +322,19 @@ class GMR:
     # -- files ---------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the fitted parameters to ``.npz`` with a format version, atomically."""
-        self._check()
+        priors, means, covs = self._fitted()
         return write_npz(
             Path(path),
             format_version=np.array(FORMAT_VERSION),
-            priors=self.priors,
-            means=self.means,
-            covariances=self.covariances,
+            priors=priors,
+            means=means,
+            covariances=covs,
             settings=np.array([self.reg_covar, self.random_state, self.max_iter, self.tol]),
             init=np.array(self.init),
         )
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "GMR":
+    def load(cls, path: str | os.PathLike[str]) -> GMR:
         """Read a model written by :meth:`save`; refuses other format versions."""
         path = Path(path)
         if not path.exists():
@@ -340,7 +345,10 @@ class GMR:
                 raise ValueError(f"{path}: GMR format version {version}, this reachrl reads version {FORMAT_VERSION}")
             model = cls.from_parameters(z["priors"], z["means"], z["covariances"])
             reg, seed, max_iter, tol = z["settings"]
-            model.init = str(z["init"])
+            init = str(z["init"])
+            if init not in ("time-bins", "kmeans"):
+                raise ValueError(f"{path}: unknown init {init!r}")
+            model.init = "kmeans" if init == "kmeans" else "time-bins"
         model.reg_covar, model.random_state, model.max_iter, model.tol = float(reg), int(seed), int(max_iter), float(tol)
         return model
 

@@ -9,18 +9,20 @@ batch in parallel with the GIL released.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
 import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
-from typing import Any, Callable, Literal, Mapping, Sequence
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._defaults import DEFAULTS, OPTIONS
 from ._arrays import Float, as_array
-from .ds import DynamicalSystem, Mode as RolloutMode, Trajectory
+from ._defaults import DEFAULTS, OPTIONS
+from .ds import DynamicalSystem, Trajectory
+from .ds import Mode as RolloutMode
 from .gmr import ModulationBasis
 from .results import write_npz
 from .robot import Robot
@@ -137,7 +139,7 @@ class NACConfig:
             raise ValueError(f"NACConfig.{exc}") from None
         object.__setattr__(self, "_native", core)
 
-    def replace(self, **changes: Any) -> "NACConfig":
+    def replace(self, **changes: Any) -> NACConfig:
         """A copy with some fields changed (validated)."""
         return replace(self, **changes)
 
@@ -146,7 +148,7 @@ class NACConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "NACConfig":
+    def from_dict(cls, data: dict[str, Any]) -> NACConfig:
         """From a mapping (a TOML table); unknown keys are an error."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
@@ -164,7 +166,7 @@ class NACConfig:
             float(default[2] if c[2] is None else c[2]),
         )
 
-    def _make_core(self) -> "_core.NacConfig":
+    def _make_core(self) -> _core.NacConfig:
         return _core.NacConfig(
             exploration=self.exploration,
             step=self.step,
@@ -184,7 +186,7 @@ class NACConfig:
             epsilon_r=float(self.epsilon_r),
         )
 
-    def _core(self) -> "_core.NacConfig":
+    def _core(self) -> _core.NacConfig:
         native: _core.NacConfig = self.__dict__["_native"]
         return native
 
@@ -234,7 +236,7 @@ class Task:
             )
         object.__setattr__(self, "_natives", {})
 
-    def _core(self, config: NACConfig) -> "_core.Task":
+    def _core(self, config: NACConfig) -> _core.Task:
         """The core's task for ``config``'s reward weights (built once per weights)."""
         key = config.weights(self.reward)
         natives: dict[tuple[float, float, float], _core.Task] = self.__dict__["_natives"]
@@ -264,6 +266,30 @@ class Task:
         (N, s) array
         """
         return self.basis.modulation(means)
+
+    def hand_path(self, positions: ArrayLike) -> Float:
+        """The hand points of joint ``positions`` (N, s), shape (N, 3).
+
+        Returns
+        -------
+        (N, 3) array
+        """
+        if self.robot is None:
+            raise ValueError(f"task {self.name!r} has no robot, so no hand")
+        out = self.robot.hand_position(np.atleast_2d(np.asarray(positions, dtype=np.float64)))
+        assert isinstance(out, np.ndarray)
+        return out
+
+    def in_collision(self, q: ArrayLike) -> bool:
+        """Whether the arm at ``q`` touches an obstacle of the task's scene.
+
+        Returns
+        -------
+        bool
+        """
+        if self.robot is None or self.scene is None:
+            return False
+        return bool(self.robot.in_collision(as_array(q, "q", (self.ds.dof,)), self.scene))
 
     def rollout(self, means: ArrayLike | None = None, mode: RolloutMode = "ds") -> Trajectory:
         """A deterministic rollout of the task with ``means`` (default: demonstrated).
@@ -338,7 +364,7 @@ class LearningResult:
     learner: int
 
     @classmethod
-    def _from_core(cls, r: "_core.LearningResult", task: Task, seed: int, learner: int) -> "LearningResult":
+    def _from_core(cls, r: _core.LearningResult, task: Task, seed: int, learner: int) -> LearningResult:
         times, goal = task.ds.times, task.goal
         return cls(
             success=bool(r.success),
@@ -384,7 +410,7 @@ class LearningResult:
         return out
 
     @classmethod
-    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> "LearningResult":
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> LearningResult:
         """The result :meth:`to_arrays` described.
 
         Returns
@@ -397,7 +423,9 @@ class LearningResult:
         times, goal = np.asarray(arrays["times"]), np.asarray(arrays["goal"])
 
         def traj(prefix: str) -> Trajectory:
-            return Trajectory(times, arrays[f"{prefix}_positions"], arrays[f"{prefix}_velocities"], arrays[f"{prefix}_blocked"], goal)
+            return Trajectory(
+                times, arrays[f"{prefix}_positions"], arrays[f"{prefix}_velocities"], arrays[f"{prefix}_blocked"], goal
+            )
 
         def hand(prefix: str) -> Float | None:
             h = np.asarray(arrays[f"{prefix}_hand"])
@@ -433,7 +461,7 @@ class LearningResult:
         return write_npz(path, **self.to_arrays())
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "LearningResult":
+    def load(cls, path: str | os.PathLike[str]) -> LearningResult:
         """Read a result that :meth:`save` wrote.
 
         Returns

@@ -8,8 +8,9 @@ none). Nothing here opens a window.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -25,6 +26,17 @@ from numpy.typing import ArrayLike  # noqa: E402
 from .demos import Demonstrations  # noqa: E402
 from .ds import DynamicalSystem, gamma, joint_limit_factor  # noqa: E402
 from .gmr import GMR  # noqa: E402
+from .scene import Box  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
+
+    from .nac import Task
+
+#: One learner's stored result (the arrays of ``LearningResult.to_arrays``).
+Record = Mapping[str, Any]
+PathArg = str | os.PathLike[str] | None
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
@@ -44,12 +56,13 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], formats: Sequence[str
     return written
 
 
-def _ellipse(ax, mean, cov, **kw) -> None:
+def _ellipse(ax: Axes, mean: np.ndarray, cov: np.ndarray, **kw: Any) -> None:
     vals, vecs = np.linalg.eigh(cov)
     vals = np.maximum(vals, 0)
     angle = np.degrees(np.arctan2(vecs[1, 1], vecs[0, 1]))
     # one standard deviation along each principal axis
-    ax.add_patch(Ellipse(mean, 2 * np.sqrt(vals[1]), 2 * np.sqrt(vals[0]), angle=angle, **kw))
+    centre = (float(mean[0]), float(mean[1]))
+    ax.add_patch(Ellipse(centre, 2 * np.sqrt(vals[1]), 2 * np.sqrt(vals[0]), angle=angle, **kw))
 
 
 def fig3(
@@ -74,6 +87,7 @@ def fig3(
     t = demos.times()
     vel = demos.velocities()
     mean, cov = model.predict(t)
+    _, means, covs = model._fitted()
     std = np.sqrt(np.maximum(np.einsum("nii->ni", cov), 0))
     if ds is None:
         ds = DynamicalSystem(dt=demos.dt, duration=demos.mean_duration, dof=s)
@@ -88,7 +102,7 @@ def fig3(
             ax.plot(t, v[:, j], color="0.75", lw=0.7)
         for k in range(model.n_components):
             idx = [0, 1 + j]
-            _ellipse(ax, model.means[k, idx], model.covariances[k][np.ix_(idx, idx)], fc="tab:orange", ec="tab:red", alpha=0.35)
+            _ellipse(ax, means[k, idx], covs[k][np.ix_(idx, idx)], fc="tab:orange", ec="tab:red", alpha=0.35)
         ax.fill_between(t, mean[:, j] - std[:, j], mean[:, j] + std[:, j], color="tab:blue", alpha=0.2)
         ax.plot(t, mean[:, j], color="tab:blue", lw=2)
         ax.set_ylabel(f"$\\dot\\xi_{j + 1}$ [rad/s]")
@@ -140,43 +154,55 @@ def fig5(qmin: float = -1.0, qmax: float = 1.0, path: str | os.PathLike[str] | N
 
 
 # -- the experiments' figures (section 3) --------------------------------------
-def _draw_box(ax, box, color: str, alpha: float = 0.25) -> None:
+def _draw_box(ax: Axes3D, box: Box, color: str, alpha: float = 0.25) -> None:
     """A (possibly yawed) box as translucent faces on a 3D axis."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     h = np.asarray(box.size, dtype=float) / 2
     r, p, y = box.rpy
     cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-    R = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]) @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]) @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    R = (
+        np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+        @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+        @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    )
     corners = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * h
     pts = corners @ R.T + np.asarray(box.center)
     faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
     ax.add_collection3d(Poly3DCollection([pts[f] for f in faces], facecolor=color, edgecolor="k", linewidths=0.3, alpha=alpha))
 
 
-def _scene_axes(ax, task, title: str) -> None:
+def _scene_axes(ax: Axes3D, task: Task, title: str) -> None:
+    if task.scene is None or task.robot is None:
+        raise ValueError(f"a figure of task {task.name!r} needs its robot and scene")
     for box in task.scene.obstacles:
-        if box.name in ("table", "torso"):
+        if not isinstance(box, Box) or box.name in ("table", "torso"):
             continue
         _draw_box(ax, box, "tab:orange" if box.name == "plate" else "tab:brown")
     for box in task.scene.forbidden:
-        _draw_box(ax, box, "tab:red", alpha=0.15)
+        if isinstance(box, Box):
+            _draw_box(ax, box, "tab:red", alpha=0.15)
     goal = task.robot.hand_position(task.goal)
-    ax.scatter(*goal, color="k", s=25)
+    ax.scatter(goal[0], goal[1], goal[2], color="k", s=25)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_title(title)
 
 
-def fig6(task, unlearned_hand, distance_run: dict, convergence_run: dict, path=None) -> Figure:
+def fig6(
+    task: Task, unlearned_hand: np.ndarray, distance_run: Record, convergence_run: Record | None, path: PathArg = None
+) -> Figure:
     """The paper's Fig 6: left, the unlearned dynamical-system hand path
     (dotted), the learned one (thick) and the learned modulation's path
-    (thin) of a distance-stopped learner; right, the same for a learner
-    stopped by reward convergence, whose modulation path reaches the goal."""
-    fig = plt.figure(figsize=(11, 5))
-    for i, (run, title) in enumerate([(distance_run, "distance stop"), (convergence_run, "convergence stop")]):
-        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+    (thin) of a distance-stopped learner; right (when given), the same for a
+    learner stopped by reward convergence."""
+    panels = [(distance_run, "distance stop")]
+    if convergence_run is not None:
+        panels.append((convergence_run, "convergence stop"))
+    fig = plt.figure(figsize=(5.5 * len(panels), 5))
+    for i, (run, title) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), i + 1, projection="3d")
         _scene_axes(ax, task, f"{title}: {int(run['trials'])} trials")
         ax.plot(*unlearned_hand.T, ":", color="0.3", label="DS alone (unlearned)")
         ax.plot(*run["ds_hand"].T, color="tab:blue", lw=2.5, label=r"learned $\xi^s$")
@@ -195,7 +221,7 @@ def _padded_mean(rewards: Sequence[np.ndarray]) -> np.ndarray:
     return np.mean([np.pad(r, (0, n - len(r)), mode="edge") for r in rewards], axis=0)
 
 
-def _evaluation_curve(run: dict, n: int) -> np.ndarray:
+def _evaluation_curve(run: Record, n: int) -> np.ndarray:
     """The noise-free reward of a run's means at every trial 1..n (a step
     function between evaluations, held after the last)."""
     trials, values = run["evaluation_trials"], run["evaluation_rewards"]
@@ -203,7 +229,7 @@ def _evaluation_curve(run: dict, n: int) -> np.ndarray:
     return values[np.clip(idx, 0, len(values) - 1)]
 
 
-def fig7(distance_runs: Sequence[dict], convergence_runs: Sequence[dict], path=None) -> Figure:
+def fig7(distance_runs: Sequence[Record], convergence_runs: Sequence[Record], path: PathArg = None) -> Figure:
     """The paper's Fig 7: the reward during learning, mean over learners:
     the trials' rewards (thin, each run padded with its last) and the
     noise-free reward of the current means (thick, convergence-stopped
@@ -233,12 +259,17 @@ def fig7(distance_runs: Sequence[dict], convergence_runs: Sequence[dict], path=N
     return fig
 
 
-def fig8(side: np.ndarray, up: np.ndarray, mean_trials: np.ndarray, solved: np.ndarray, path=None) -> Figure:
+def fig8(side: np.ndarray, up: np.ndarray, mean_trials: np.ndarray, solved: np.ndarray, path: PathArg = None) -> Figure:
     """The paper's Fig 8: mean trials to a solution for each plate position
     (grey: the position is not usable), with the solved fraction written in."""
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     step = (side[0, 1] - side[0, 0]) if side.shape[1] > 1 else 0.01
-    extent = [100 * (side.min() - step / 2), 100 * (side.max() + step / 2), 100 * (up.min() - step / 2), 100 * (up.max() + step / 2)]
+    extent = (
+        100 * float(side.min() - step / 2),
+        100 * float(side.max() + step / 2),
+        100 * float(up.min() - step / 2),
+        100 * float(up.max() + step / 2),
+    )
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
     im = ax.imshow(np.ma.masked_invalid(mean_trials), origin="lower", extent=extent, cmap=cmap)
     for i in range(side.shape[0]):
@@ -255,7 +286,7 @@ def fig8(side: np.ndarray, up: np.ndarray, mean_trials: np.ndarray, solved: np.n
     return fig
 
 
-def sweep_statistics(groups: Sequence[Sequence[dict]], title: str, path=None) -> Figure:
+def sweep_statistics(groups: Sequence[Sequence[Record]], title: str, path: PathArg = None) -> Figure:
     """Figs 9, 13, 15: mean and standard deviation of the trials to a
     solution for each start (failures count as the trial budget)."""
     trials = [np.array([r["trials"] for r in g]) for g in groups]
@@ -272,7 +303,14 @@ def sweep_statistics(groups: Sequence[Sequence[dict]], title: str, path=None) ->
     return fig
 
 
-def trajectory_panels(task_list, groups, selected: Sequence[int], key: str, title: str, path=None) -> Figure:
+def trajectory_panels(
+    task_list: Sequence[Task],
+    groups: Sequence[Sequence[Record]],
+    selected: Sequence[int],
+    key: str,
+    title: str,
+    path: PathArg = None,
+) -> Figure:
     """Figs 10 and 12: the solved learners' final hand paths for selected
     starts (1-based), in 3D with the scene."""
     cols = 3
@@ -292,12 +330,12 @@ def trajectory_panels(task_list, groups, selected: Sequence[int], key: str, titl
     return fig
 
 
-def histograms(groups, selected: Sequence[int], max_trials: int, path=None) -> Figure:
+def histograms(groups: Sequence[Sequence[Record]], selected: Sequence[int], max_trials: int, path: PathArg = None) -> Figure:
     """Figs 11 and 14: histograms of the trials of every run for selected starts."""
     cols = 3
     rows = int(np.ceil(len(selected) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
-    for ax in axes.flat[len(selected):]:
+    for ax in axes.flat[len(selected) :]:
         ax.set_visible(False)
     for ax, start in zip(axes.flat, selected):
         t = [r["trials"] for r in groups[start - 1]]
@@ -310,7 +348,7 @@ def histograms(groups, selected: Sequence[int], max_trials: int, path=None) -> F
     return fig
 
 
-def variant_bars(rows: dict, path=None) -> Figure:
+def variant_bars(rows: Mapping[str, Mapping[str, Any]], path: PathArg = None) -> Figure:
     """Solved learners and median trials of each variant of the learner."""
     names = list(rows)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.5))

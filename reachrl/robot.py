@@ -5,8 +5,8 @@ and collision tests against a :class:`~reachrl.scene.Scene`."""
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,7 +42,7 @@ class Robot:
     is plural or that take ``qs`` accept ``(M, dof)`` batches.
     """
 
-    def __init__(self, core: "_core.Robot") -> None:
+    def __init__(self, core: _core.Robot) -> None:
         self._core = core
 
     @classmethod
@@ -53,7 +53,7 @@ class Robot:
         tip_link: str | None = None,
         tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
         ignore_meshes: bool = False,
-    ) -> "Robot":
+    ) -> Robot:
         """Load the chain from ``base_link`` (default: the root) to ``tip_link``
         (default: the one leaf of the tree) of a URDF file.
 
@@ -76,13 +76,14 @@ class Robot:
         tip_link: str | None = None,
         tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
         ignore_meshes: bool = False,
-    ) -> "Robot":
+    ) -> Robot:
         """Like :meth:`from_urdf`, from URDF text."""
         off = as_array(tip_offset, "tip_offset", (3,))
-        return cls(_core.Robot.from_urdf_string(text, base_link, tip_link, list(off), bool(ignore_meshes)))
+        offset = (float(off[0]), float(off[1]), float(off[2]))
+        return cls(_core.Robot.from_urdf_string(text, base_link, tip_link, offset, bool(ignore_meshes)))
 
     @classmethod
-    def hoap3(cls) -> "Robot":
+    def hoap3(cls) -> Robot:
         """The 4-DOF HOAP-3 right arm of the paper, shipped with reachrl.
 
         Base frame: the chest, x forward, y left, z up, origin between the
@@ -228,7 +229,7 @@ class Robot:
         return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
 
 
-def _scene(scene: Scene) -> "_core.Scene":
+def _scene(scene: Scene) -> _core.Scene:
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be a reachrl.Scene, got {type(scene).__name__}")
     return scene._core

@@ -1,32 +1,48 @@
-"""The world around the arm: blocking obstacles and
-forbidden volumes, each a primitive with a pose in the robot's base frame.
+"""The world around the arm: blocking obstacles and forbidden volumes, each a
+primitive with a pose in the robot's base frame.
 
 Cylinders and capsules run along their local z axis (the URDF convention);
-``rpy`` is roll-pitch-yaw in radians, as in URDF ``origin`` tags.
+``rpy`` is roll-pitch-yaw in radians, as in URDF ``origin`` tags. Every shape
+checks its fields when it is made: a non-finite number or a non-positive size
+is refused at the line that writes it, with the field named.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence, Union
 
 import numpy as np
 
 from . import _core
 
+Vec3 = tuple[float, float, float]
+BodySpec = tuple[str, str, list[float], Vec3, Vec3]
 
-def _vec3(value: Sequence[float], name: str) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=np.float64)
+
+def _vec3(value: Sequence[float], name: str) -> Vec3:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}") from None
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+def _positive(value: float, name: str, zero_ok: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not (np.isfinite(v) and (v > 0 or (zero_ok and v == 0))):
+        raise ValueError(f"{name} must be {'non-negative' if zero_ok else 'positive'} and finite, got {value!r}")
     return v
+
+
+def _set(obj: object, **values: object) -> None:
+    for k, v in values.items():
+        object.__setattr__(obj, k, v)
 
 
 @dataclass(frozen=True)
@@ -38,14 +54,18 @@ class Box:
     rpy: Sequence[float] = (0.0, 0.0, 0.0)
     name: str = "box"
 
-    def _spec(self) -> tuple[str, str, list[float], tuple[float, ...], tuple[float, ...]]:
+    def __post_init__(self) -> None:
         size = _vec3(self.size, f"{self.name}: size")
         for s in size:
             _positive(s, f"{self.name}: size")
-        return (self.name, "box", list(size), _vec3(self.center, f"{self.name}: center"), _vec3(self.rpy, f"{self.name}: rpy"))
+        _set(self, center=_vec3(self.center, f"{self.name}: center"), size=size, rpy=_vec3(self.rpy, f"{self.name}: rpy"))
+
+    def _spec(self) -> BodySpec:
+        return (self.name, "box", list(self.size), _vec3(self.center, ""), _vec3(self.rpy, ""))
 
     @property
     def half_extents(self) -> np.ndarray:
+        """Half the edge lengths."""
         return np.asarray(self.size, dtype=float) / 2
 
 
@@ -57,8 +77,11 @@ class Sphere:
     radius: float
     name: str = "sphere"
 
-    def _spec(self):
-        return (self.name, "sphere", [_positive(self.radius, f"{self.name}: radius")], _vec3(self.center, f"{self.name}: center"), (0.0, 0.0, 0.0))
+    def __post_init__(self) -> None:
+        _set(self, center=_vec3(self.center, f"{self.name}: center"), radius=_positive(self.radius, f"{self.name}: radius"))
+
+    def _spec(self) -> BodySpec:
+        return (self.name, "sphere", [self.radius], _vec3(self.center, ""), (0.0, 0.0, 0.0))
 
 
 @dataclass(frozen=True)
@@ -71,14 +94,23 @@ class Cylinder:
     rpy: Sequence[float] = (0.0, 0.0, 0.0)
     name: str = "cylinder"
 
-    def _spec(self):
-        dims = [_positive(self.radius, f"{self.name}: radius"), _positive(self.length, f"{self.name}: length")]
-        return (self.name, "cylinder", dims, _vec3(self.center, f"{self.name}: center"), _vec3(self.rpy, f"{self.name}: rpy"))
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            center=_vec3(self.center, f"{self.name}: center"),
+            radius=_positive(self.radius, f"{self.name}: radius"),
+            length=_positive(self.length, f"{self.name}: length"),
+            rpy=_vec3(self.rpy, f"{self.name}: rpy"),
+        )
+
+    def _spec(self) -> BodySpec:
+        return (self.name, "cylinder", [self.radius, self.length], _vec3(self.center, ""), _vec3(self.rpy, ""))
 
 
 @dataclass(frozen=True)
 class Capsule:
-    """A capsule: a segment of ``length`` along local z, swept by ``radius``."""
+    """A capsule: a segment of ``length`` along local z, swept by ``radius``
+    (``length`` 0 is a sphere)."""
 
     center: Sequence[float]
     radius: float
@@ -86,15 +118,20 @@ class Capsule:
     rpy: Sequence[float] = (0.0, 0.0, 0.0)
     name: str = "capsule"
 
-    def _spec(self):
-        radius = _positive(self.radius, f"{self.name}: radius")
-        length = float(self.length)
-        if not (np.isfinite(length) and length >= 0):
-            raise ValueError(f"{self.name}: length must be non-negative and finite, got {self.length!r}")
-        return (self.name, "capsule", [radius, length], _vec3(self.center, f"{self.name}: center"), _vec3(self.rpy, f"{self.name}: rpy"))
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            center=_vec3(self.center, f"{self.name}: center"),
+            radius=_positive(self.radius, f"{self.name}: radius"),
+            length=_positive(self.length, f"{self.name}: length", zero_ok=True),
+            rpy=_vec3(self.rpy, f"{self.name}: rpy"),
+        )
+
+    def _spec(self) -> BodySpec:
+        return (self.name, "capsule", [self.radius, self.length], _vec3(self.center, ""), _vec3(self.rpy, ""))
 
 
-Shape = Union[Box, Sphere, Cylinder, Capsule]
+Shape = Box | Sphere | Cylinder | Capsule
 
 
 @dataclass(frozen=True)
@@ -105,20 +142,31 @@ class Scene:
 
     obstacles: Sequence[Shape] = field(default_factory=tuple)
     forbidden: Sequence[Shape] = field(default_factory=tuple)
+    _core: _core.Scene = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for group in ("obstacles", "forbidden"):
-            object.__setattr__(self, group, tuple(getattr(self, group)))
-            for item in getattr(self, group):
+            items = tuple(getattr(self, group))
+            for item in items:
                 if not isinstance(item, (Box, Sphere, Cylinder, Capsule)):
                     raise ValueError(f"Scene {group} must be Box, Sphere, Cylinder or Capsule, got {type(item).__name__}")
-        core = _core.Scene([o._spec() for o in self.obstacles], [f._spec() for f in self.forbidden])
-        object.__setattr__(self, "_core", core)
+            _set(self, **{group: items})
+        _set(self, _core=_core.Scene([o._spec() for o in self.obstacles], [f._spec() for f in self.forbidden]))
 
-    def with_obstacles(self, *extra: Shape) -> "Scene":
-        """A copy with more obstacles."""
+    def with_obstacles(self, *extra: Shape) -> Scene:
+        """A copy with more obstacles.
+
+        Returns
+        -------
+        Scene
+        """
         return Scene(tuple(self.obstacles) + tuple(extra), tuple(self.forbidden))
 
     def in_forbidden(self, point: Sequence[float]) -> bool:
-        """Whether a point lies inside a forbidden volume."""
+        """Whether a point lies inside a forbidden volume.
+
+        Returns
+        -------
+        bool
+        """
         return bool(self._core.in_forbidden(_vec3(point, "point")))

@@ -1,4 +1,4 @@
-"""The paper's two tasks on the HOAP-3 right arm (section 3; SPEC 7), as
+"""The paper's two tasks on the HOAP-3 right arm (section 3), as
 ready-made :class:`~reachrl.nac.Task` objects, with the synthetic
 demonstrations they learn from.
 
@@ -37,7 +37,7 @@ from .nac import Task
 from .robot import Robot
 from .scene import Box, Scene
 
-# -- the world (SPEC 7) -------------------------------------------------------
+# -- the world ----------------------------------------------------------------
 TABLE_TOP = -0.22
 TABLE = Box(center=(0.20, -0.10, TABLE_TOP - 0.025), size=(0.50, 0.70, 0.05), name="table")
 TORSO = Box(center=(-0.01, 0.0, -0.12), size=(0.10, 0.16, 0.28), name="torso")
@@ -72,6 +72,7 @@ QUEEN_WALLS = (
 # down and a little out, elbow bent), so demonstrations, starts and goals all
 # lie on one branch and no demonstration swings through a near-singularity.
 REST_POSTURE = np.radians([80.0, -30.0, 0.0, -90.0])
+DEFAULT_DEMOS = DemoConfig()
 
 
 # -- minimum-jerk hand paths -------------------------------------------------
@@ -155,7 +156,7 @@ def _durations(cfg: DemoConfig, rng: np.random.Generator) -> Float:
 
 
 @lru_cache(maxsize=8)
-def box_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
+def box_demonstrations(cfg: DemoConfig = DEFAULT_DEMOS) -> Demonstrations:
     """Seeded kinesthetic-like demonstrations of the box task: the hand rises
     6-9 cm and comes down into the box from above, with variation in start,
     target, via point, duration and speed."""
@@ -166,13 +167,15 @@ def box_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
         n = int(round(T / cfg.dt)) + 1
         start = BOX_START + rng.normal(scale=0.004, size=3)
         target = BOX_TARGET + rng.normal(scale=0.002, size=3)
-        path = hand_path(start, target, lift=rng.uniform(0.06, 0.09), peak=rng.uniform(0.40, 0.55), n=n, descent=rng.uniform(0.12, 0.2))
+        path = hand_path(
+            start, target, lift=rng.uniform(0.06, 0.09), peak=rng.uniform(0.40, 0.55), n=n, descent=rng.uniform(0.12, 0.2)
+        )
         demos.append(joint_path(arm, path, ik_free(arm, start, Scene([TABLE, TORSO]))))
     return Demonstrations(demos, cfg.dt, arm.joint_names)
 
 
 @lru_cache(maxsize=8)
-def chess_demonstrations(cfg: DemoConfig = DemoConfig()) -> Demonstrations:
+def chess_demonstrations(cfg: DemoConfig = DEFAULT_DEMOS) -> Demonstrations:
     """Seeded demonstrations of the chess task from about (0.08, -0.125,
     -0.16): half come horizontally through the front opening, half rise
     6-9 cm while moving forward and come down onto the queen from above (the
@@ -232,7 +235,7 @@ def unlearned_hand_path(cfg: Config, start_q: Float, scene: Scene) -> Float:
 @lru_cache(maxsize=8)
 def default_plate(cfg: Config | None = None) -> Box:
     """The plate across the unlearned hand path from the default start at
-    35 % of its arc length, thin axis along the path (SPEC 7)."""
+    35 % of its arc length, thin axis along the path."""
     cfg = default_config("box") if cfg is None else cfg
     m = _model(cfg)
     scene = Scene([TABLE, TORSO, BOX])

@@ -6,7 +6,7 @@ Nothing here imports reachrl.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -41,7 +41,8 @@ def rollout(
     contact: str = "slide",
     blocks: Callable[[np.ndarray], bool] | None = None,
 ):
-    """SPEC section 3, one step at a time. Returns (positions, velocities, blocked)."""
+    """The rollout of eq 8-14 as docs/design.md states it, one step at a time.
+    Returns (positions, velocities, blocked)."""
     s = len(start)
     N = int(round(T / dt)) + 1
     xs = np.array(start, dtype=float)
@@ -103,7 +104,7 @@ def _slide(xs, cand, blocks):
 
 
 def modulation(h, c, theta):
-    """m[n] = sum_k h[n,k] (theta_k + c[n,k]) (SPEC 2)."""
+    """m[n] = sum_k h[n,k] (theta_k + c[n,k]) (eq 5 in the means)."""
     return np.einsum("nk,nks->ns", h, theta[None, :, :] + c)
 
 
@@ -125,7 +126,7 @@ def nac_trial(
     blocks=None,
     in_forbidden=None,
 ):
-    """One noisy trial of SPEC 4 (steps 1-4) with given standard normals, with
+    """One noisy trial of the learner (eq 15, 16/33, 23-25) with given standard normals, with
     the demonstrated means as trial 1's modulation. Returns (command, R, phis)."""
     N, K = h.shape
     s = theta.shape[1]

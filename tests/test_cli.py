@@ -14,7 +14,9 @@ from reachrl.cli import main
 def test_help_explains_every_command():
     out = subprocess.run([sys.executable, "-m", "reachrl.cli", "--help"], capture_output=True, text=True, check=True).stdout
     assert "demo" in out and "experiment" in out and "--out" in out
-    out = subprocess.run([sys.executable, "-m", "reachrl.cli", "experiment", "--help"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "reachrl.cli", "experiment", "--help"], capture_output=True, text=True, check=True
+    ).stdout
     for name in ["fig7", "fig8", "fig9", "fig13", "fig15", "variants", "all", "--quick", "--threads", "--config"]:
         assert name in out
 

@@ -45,7 +45,7 @@ def test_distance_matches_analytic_segment_distance_for_random_poses():
         c = hand + rng.normal(scale=0.1, size=3)
         r = 0.01
 
-        def seg(a, b, radius):
+        def seg(a, b, radius, c=c, r=r):
             t = np.clip(np.dot(c - a, b - a) / np.dot(b - a, b - a), 0, 1)
             return np.linalg.norm(c - (a + t * (b - a))) - radius - r
 
@@ -106,8 +106,17 @@ def test_blocked_rollout_matches_the_numpy_reference(contact):
     traj = ds.rollout(start, goal, u, robot=arm, scene=scene)
     lim = arm.joint_limits
     pos, vel, blocked = ref.rollout(
-        start, goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1],
-        contact=contact, blocks=lambda q: arm.in_collision(q, scene),
+        start,
+        goal,
+        u,
+        ds.alpha,
+        ds.beta,
+        ds.dt,
+        ds.duration,
+        lim[:, 0],
+        lim[:, 1],
+        contact=contact,
+        blocks=lambda q: arm.in_collision(q, scene),
     )
     assert blocked.any()
     np.testing.assert_array_equal(traj.blocked, blocked)

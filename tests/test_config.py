@@ -13,7 +13,16 @@ def test_shipped_configs_hold_the_paper_tasks_settings():
     assert (box.ds.alpha, box.ds.beta, box.ds.contact) == (16.0, 4.0, "slide")
     n = box.nac
     assert (n.exploration, n.step, n.sigma_scale, n.alpha_learn, n.step_decay, n.beta_f, n.h, n.epsilon, n.d) == (
-        "episode", "fisher", 1.0, 8.0, 100.0, 0.01, 5, 0.1, 0.05)
+        "episode",
+        "fisher",
+        1.0,
+        8.0,
+        100.0,
+        0.01,
+        5,
+        0.1,
+        0.05,
+    )
     assert (n.weights("reach"), n.max_trials) == ((1.0, 100.0, 0.0), 10_000)
     chess = default_config("chess")
     assert chess.nac.weights("forbidden") == (1.0, 1000.0, 1000.0)

@@ -25,6 +25,7 @@ def test_demonstrations_normalise_and_differentiate():
     np.testing.assert_allclose(X[:N, 0], np.arange(N) * 0.02)
     np.testing.assert_allclose(demos.mean_start(), np.mean([t[0] for t in demos.trajectories], axis=0))
 
+
 def test_demonstration_files_round_trip(tmp_path):
     demos = make_demos(np.random.default_rng(3), n=3)
     for name in ["d.npz", "d.csv"]:
@@ -37,6 +38,7 @@ def test_demonstration_files_round_trip(tmp_path):
         demos.save(tmp_path / "d.txt")
     with pytest.raises(FileNotFoundError):
         Demonstrations.load(tmp_path / "none.npz")
+
 
 def test_bad_demonstrations_name_the_demonstration_and_sample():
     with pytest.raises(ValueError, match="demonstration 1 has a non-finite value at sample 2, joint 0"):

@@ -3,11 +3,9 @@ analytic truths."""
 
 import numpy as np
 import pytest
-
-import reachrl
-from reachrl import DynamicalSystem, gamma, joint_limit_factor
-
 import reference as ref
+
+from reachrl import DynamicalSystem, gamma, joint_limit_factor
 
 
 def random_case(rng, s):
@@ -21,7 +19,7 @@ def random_case(rng, s):
 @pytest.mark.parametrize("mode", ["ds", "modulation"])
 def test_rust_matches_numpy_reference(mode):
     rng = np.random.default_rng(1)
-    for trial in range(25):
+    for _ in range(25):
         s = int(rng.integers(1, 8))
         lim, start, goal = random_case(rng, s)
         alpha = rng.uniform(2, 30)

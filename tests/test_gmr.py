@@ -19,6 +19,7 @@ def random_gmm(rng, K, s):
         covs.append(A @ A.T + 0.05 * np.eye(d))
     return priors, means, np.array(covs)
 
+
 def test_single_gaussian_is_linear_regression():
     mean = np.array([1.0, 0.5, -0.2])
     cov = np.array([[0.4, 0.1, -0.05], [0.1, 0.3, 0.02], [-0.05, 0.02, 0.2]])
@@ -32,6 +33,7 @@ def test_single_gaussian_is_linear_regression():
     # exact and paper forms agree for one component
     np.testing.assert_allclose(model.predict(t, covariance="exact")[1], S, atol=1e-13)
 
+
 def test_two_separated_components_switch_at_the_midpoint():
     covs = np.array([np.diag([0.01, 0.01]), np.diag([0.01, 0.01])])
     model = GMR.from_parameters([0.5, 0.5], [[0.0, -1.0], [2.0, 3.0]], covs)
@@ -41,6 +43,7 @@ def test_two_separated_components_switch_at_the_midpoint():
     h = model.responsibilities([1.0])
     np.testing.assert_allclose(h, [[0.5, 0.5]], atol=1e-12)
 
+
 def test_far_times_give_finite_weights():
     covs = np.array([np.diag([0.001, 0.01]), np.diag([0.001, 0.01])])
     model = GMR.from_parameters([0.5, 0.5], [[0.0, -1.0], [1.0, 3.0]], covs)
@@ -49,6 +52,7 @@ def test_far_times_give_finite_weights():
     np.testing.assert_allclose(h[0], [1, 0], atol=1e-12)
     np.testing.assert_allclose(h[1], [0, 1], atol=1e-12)
     assert np.all(np.isfinite(model.predict([-1e3, 1e3])[0]))
+
 
 @pytest.mark.parametrize("seed", range(12))
 def test_matches_the_gmr_package(seed):
@@ -74,6 +78,7 @@ def test_matches_the_gmr_package(seed):
     X = np.column_stack([t, rng.normal(size=(15, s))])
     np.testing.assert_allclose(np.exp(ours.log_likelihood(X)), theirs.to_probability_density(X), rtol=1e-9)
 
+
 def test_modulation_basis_reproduces_eq5():
     rng = np.random.default_rng(7)
     priors, means, covs = random_gmm(rng, 5, 3)
@@ -88,6 +93,7 @@ def test_modulation_basis_reproduces_eq5():
     shift = rng.normal(size=(5, 3))
     np.testing.assert_allclose(basis.modulation(basis.mu + shift) - basis.modulation(), basis.h @ shift, atol=1e-12)
 
+
 def test_em_recovers_known_means_and_is_reproducible():
     rng = np.random.default_rng(0)
     true_means = np.array([[0.2, 1.0, -1.0], [1.0, -2.0, 0.5], [1.8, 0.5, 2.0]])
@@ -100,11 +106,13 @@ def test_em_recovers_known_means_and_is_reproducible():
         again = GMR(n_components=3, init=init, random_state=3).fit(X)
         np.testing.assert_array_equal(model.means, again.means)
 
+
 def test_bic_selects_the_true_number_of_components():
     rng = np.random.default_rng(1)
     centers = np.array([[0.0, 0.0], [1.0, 2.0], [2.0, -2.0], [3.0, 1.0]])
     X = np.concatenate([c + rng.normal(scale=0.1, size=(300, 2)) for c in centers])
     assert GMR.select(X, range(1, 8)).n_components == 4
+
 
 def test_gmr_pipeline_feeds_the_dynamical_system(tmp_path):
     demos = make_demos(np.random.default_rng(4))
@@ -120,6 +128,7 @@ def test_gmr_pipeline_feeds_the_dynamical_system(tmp_path):
     model.save(tmp_path / "m.npz")
     back = GMR.load(tmp_path / "m.npz")
     np.testing.assert_array_equal(back.predict(ds.times)[0], mean)
+
 
 def test_bad_models_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="larger than the number of samples"):

@@ -12,7 +12,6 @@ import pytest
 import reachrl
 from reachrl import Robot, Scene, URDFError
 
-
 THIRD_PARTY = [
     ("kuka_iiwa/model.urdf", {}),
     ("xarm/xarm6_robot.urdf", {}),
@@ -103,9 +102,7 @@ def test_jacobian_matches_finite_differences():
         q = rng.uniform(-0.9, 0.9, size=4) * [1, 0.1, 1, 1]
         J = robot.jacobian(q)
         h = 1e-6
-        fd = np.column_stack(
-            [(robot.hand_position(q + h * e) - robot.hand_position(q - h * e)) / (2 * h) for e in np.eye(4)]
-        )
+        fd = np.column_stack([(robot.hand_position(q + h * e) - robot.hand_position(q - h * e)) / (2 * h) for e in np.eye(4)])
         np.testing.assert_allclose(J, fd, atol=1e-8)
 
 
@@ -144,16 +141,18 @@ def test_ik_reaches_reachable_targets_and_reports_unreachable():
 def test_bad_robot_inputs_raise_clear_errors(tmp_path):
     with pytest.raises(URDFError, match="cannot read URDF"):
         Robot.from_urdf_string("<robot name='x'><link name='a'>")
-    with pytest.raises(URDFError, match="tip link \"nope\""):
+    with pytest.raises(URDFError, match='tip link "nope"'):
         Robot.from_urdf_string(MIXED_JOINTS, tip_link="nope")
-    with pytest.raises(URDFError, match="base link \"ghost\""):
+    with pytest.raises(URDFError, match='base link "ghost"'):
         Robot.from_urdf_string(MIXED_JOINTS, base_link="ghost")
-    with pytest.raises(URDFError, match="no chain from base link \"l3\" to tip link \"l1\""):
+    with pytest.raises(URDFError, match='no chain from base link "l3" to tip link "l1"'):
         Robot.from_urdf_string(MIXED_JOINTS, base_link="l3", tip_link="l1")
     no_limits = MIXED_JOINTS.replace('<limit lower="-1" upper="1" effort="1" velocity="1"/>', "")
     with pytest.raises(URDFError, match='joint "j4" needs limits'):
         Robot.from_urdf_string(no_limits)
-    mesh = MIXED_JOINTS.replace('<link name="l2"/>', '<link name="l2"><collision><geometry><mesh filename="x.stl"/></geometry></collision></link>')
+    mesh = MIXED_JOINTS.replace(
+        '<link name="l2"/>', '<link name="l2"><collision><geometry><mesh filename="x.stl"/></geometry></collision></link>'
+    )
     with pytest.raises(URDFError, match='link "l2" has mesh collision geometry'):
         Robot.from_urdf_string(mesh)
     assert Robot.from_urdf_string(mesh, ignore_meshes=True).ignored_mesh_links == ["l2"]

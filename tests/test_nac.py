@@ -3,11 +3,9 @@ reference, on blocked reaches, and its refusals."""
 
 import numpy as np
 import pytest
-
-import reachrl
-from reachrl import NACConfig, Scene, Box, Task, learn, learn_many
-
 import reference as ref
+
+from reachrl import Box, NACConfig, Scene, Task, learn, learn_many
 
 
 def ds_args(task):
@@ -32,8 +30,18 @@ def test_one_trial_matches_the_numpy_reference(blocked_reach, exploration, scale
         normals = rng.normal(size=(K * s) if exploration == "episode" else (N * s)) * 2.0
         cmd, R, phis = task._core(cfg).probe_trial(cfg._core(), normals)
         cmd_ref, R_ref, phis_ref = ref.nac_trial(
-            b.h, b.c, b.sigma, b.component_cov, b.mu, normals, task.start, task.goal, ds_args(task),
-            exploration=exploration, sigma_scale=scale, blocks=blocks,
+            b.h,
+            b.c,
+            b.sigma,
+            b.component_cov,
+            b.mu,
+            normals,
+            task.start,
+            task.goal,
+            ds_args(task),
+            exploration=exploration,
+            sigma_scale=scale,
+            blocks=blocks,
         )
         np.testing.assert_allclose(cmd, cmd_ref, atol=1e-9)
         assert R == pytest.approx(R_ref, abs=1e-9)
@@ -57,8 +65,17 @@ def test_forbidden_reward_matches_the_reference(blocked_reach):
         normals = rng.normal(size=K * s) * 0.3
         _, R, _ = task._core(cfg).probe_trial(cfg._core(), normals)
         _, R_ref, _ = ref.nac_trial(
-            t.basis.h, t.basis.c, t.basis.sigma, t.basis.component_cov, t.basis.mu, normals, t.start, t.goal,
-            ds_args(t), weights=(1.0, 1000.0, 1000.0), reward="forbidden",
+            t.basis.h,
+            t.basis.c,
+            t.basis.sigma,
+            t.basis.component_cov,
+            t.basis.mu,
+            normals,
+            t.start,
+            t.goal,
+            ds_args(t),
+            weights=(1.0, 1000.0, 1000.0),
+            reward="forbidden",
             blocks=lambda q: t.robot.in_collision(q, t.scene),
             in_forbidden=lambda q: task.scene.in_forbidden(t.robot.hand_position(q)),
         )
@@ -152,5 +169,3 @@ def test_convergence_stop_records_the_reward_of_the_means(blocked_reach):
     assert res.evaluation_trials[0] == 1 and np.all(np.diff(res.evaluation_trials) > 0)
     # the first evaluation is trial 1's reward: the demonstrated means, no noise
     assert res.evaluation_rewards[0] == res.rewards[0]
-
-

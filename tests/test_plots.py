@@ -2,9 +2,9 @@
 
 import matplotlib.image as mpimg
 import numpy as np
+from problems import make_demos
 
 from reachrl import GMR, plots
-from problems import make_demos
 
 
 def test_fig3_has_two_panels_per_joint_and_saves_png_and_pdf(tmp_path):

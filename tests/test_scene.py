@@ -1,8 +1,9 @@
 """The scene: obstacles and forbidden volumes, and the shapes they are made of."""
 
+import numpy as np
 import pytest
 
-from reachrl import Box, Scene, Sphere
+from reachrl import Box, Capsule, Cylinder, Scene, Sphere
 
 
 def test_forbidden_volumes_contain_points_and_scenes_grow():
@@ -13,8 +14,28 @@ def test_forbidden_volumes_contain_points_and_scenes_grow():
     assert len(more.obstacles) == 1 and more.forbidden == scene.forbidden and len(scene.obstacles) == 0
 
 
-def test_bad_shapes_are_refused_in_the_scene():
-    with pytest.raises(ValueError, match="size"):
-        Scene([Box(center=[0, 0, 0], size=[0.1, -0.1, 0.1])])
-    with pytest.raises(ValueError, match="radius"):
-        Scene([Sphere([0, 0, 0], 0.0)])
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: Box(center=[np.nan, 0, 0], size=[0.1, 0.1, 0.1], name="b"), "b: center must be 3 finite numbers"),
+        (lambda: Box(center=[0, 0, 0], size=[0.1, -0.1, 0.1], name="b"), "b: size must be positive"),
+        (lambda: Box(center=[0, 0, 0], size=[0.1, 0.1], name="b"), "b: size must be 3 finite numbers"),
+        (lambda: Box(center=[0, 0, 0], size=[0.1, 0.1, 0.1], rpy=[0, np.inf, 0], name="b"), "b: rpy"),
+        (lambda: Sphere([0, 0, 0], -1.0, name="s"), "s: radius must be positive"),
+        (lambda: Sphere([0, 0, 0], 0.0, name="s"), "s: radius must be positive"),
+        (lambda: Sphere([0, 0, 0], "big", name="s"), "s: radius must be a number"),
+        (lambda: Cylinder([0, 0, 0], 0.1, -1.0, name="c"), "c: length must be positive"),
+        (lambda: Cylinder([0, 0, 0], np.nan, 1.0, name="c"), "c: radius"),
+        (lambda: Capsule([0, 0, 0], 0.1, -0.1, name="k"), "k: length must be non-negative"),
+        (lambda: Scene(["not a shape"]), "Scene obstacles must be"),
+    ],
+)
+def test_bad_shapes_are_refused_where_they_are_made(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_shapes_keep_their_fields_as_tuples_of_floats():
+    b = Box(center=np.array([1, 2, 3]), size=[1, 1, 1])
+    assert b.center == (1.0, 2.0, 3.0) and all(isinstance(x, float) for x in b.size)
+    assert Capsule([0, 0, 0], 0.1, 0.0).length == 0.0

@@ -1,4 +1,5 @@
-"""The shipped tasks obey the design rules of SPEC 7."""
+"""The shipped tasks obey the design rules of docs/design.md: a free goal for
+every link, a blocked unlearned path, a feasible route, no start in collision."""
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ def test_box_geometry_follows_the_spec(box):
     names = [o.name for o in box.scene.obstacles]
     assert names == ["table", "torso", "box", "plate"]
     plate = box.scene.obstacles[-1]
-    # SPEC 7: about (0.118, -0.212, -0.126), yaw about 37 deg for its demonstrations
+    # about (0.118, -0.212, -0.126), yaw about 37 deg, for the demonstrations of our first design
     assert np.linalg.norm(np.subtract(plate.center, [0.118, -0.212, -0.126])) < 0.015
     assert 20 < np.degrees(plate.rpy[2]) < 50
     np.testing.assert_allclose(box.robot.hand_position(box.goal), tasks.BOX_TARGET, atol=1e-5)
