@@ -13,7 +13,7 @@ import numpy as np
 from . import experiments, plots, tasks
 from .config import Config, ConfigError, TaskName, default_config, load_config
 from .nac import Interrupted, learn
-from .results import write_json, write_npz
+from .results import write_json, write_npz, write_text
 
 DESCRIPTION = """\
 reachrl: improve demonstrated robot reaching movements by reinforcement
@@ -21,6 +21,7 @@ learning (Guenter, Hersch, Calinon & Billard 2007) on the HOAP-3 arm.
 
   reachrl demo box         one learner on the box task, in seconds
   reachrl experiment fig7  a figure of the paper's section 3 (see below)
+  reachrl report DIR       the result tables from experiment summaries
 
 Every command writes its results (JSON summary, npz arrays) and figures (PNG
 and PDF) to --out DIR, default ./results/<command>. Experiments save each
@@ -163,6 +164,34 @@ def _describe(name: str, s: dict) -> str:
     return f"{name}\n" + line("all starts", s["overall"])
 
 
+def _report(args: argparse.Namespace) -> int:
+    from . import report
+
+    if args.copy_to:
+        for path in report.copy_summaries(args.results, args.copy_to):
+            print(f"  {path}")
+        return 0
+    summaries = report.load_summaries(args.results)
+    if args.write or args.check:
+        path = Path(args.write or args.check)
+        if not path.is_file():
+            raise FileNotFoundError(f"no markdown file {str(path)!r}")
+        text = path.read_text()
+        new = report.render(text, summaries)
+        if args.check:
+            if new != text:
+                print(f"reachrl: {path} differs from the tables {args.results} gives; run with --write", file=sys.stderr)
+                return 1
+            print(f"{path} matches {args.results}")
+            return 0
+        write_text(path, new)
+        print(f"wrote {path}")
+        return 0
+    for name, make in report.TABLES.items():
+        print(f"<!-- report:{name} -->\n{make(summaries)}\n<!-- /report:{name} -->\n")
+    return 0
+
+
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     pass
 
@@ -205,6 +234,22 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--quick", action="store_true", help="few runs, starts and trials: a quick look in seconds")
     exp.add_argument("--no-progress", action="store_true", help="no progress bars")
     exp.set_defaults(func=_experiment)
+
+    rep = sub.add_parser(
+        "report",
+        help="the result tables of docs/results.md, from experiment summaries",
+        description=(
+            "Print (or write into a markdown file) the result tables made from the summary.json files of "
+            "`reachrl experiment all`. The repository keeps those summaries under docs/results/."
+        ),
+        formatter_class=_Formatter,
+    )
+    rep.add_argument("results", metavar="DIR", help="a folder with <experiment>/summary.json for every experiment")
+    what = rep.add_mutually_exclusive_group()
+    what.add_argument("--write", metavar="FILE.md", help="regenerate the marked tables of FILE.md in place")
+    what.add_argument("--check", metavar="FILE.md", help="exit 1 if the marked tables of FILE.md are not what DIR gives")
+    what.add_argument("--copy-to", metavar="DIR2", help="copy the summaries of DIR to DIR2 (e.g. docs/results)")
+    rep.set_defaults(func=_report)
     return parser
 
 

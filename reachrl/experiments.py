@@ -30,6 +30,9 @@ from .scene import Box
 #: The six starts shown in the trajectory panels and histograms (1-based, as in the paper).
 SELECTED_STARTS = (1, 5, 9, 13, 17, 21)
 
+#: One learner's stored result: the arrays of ``LearningResult.to_arrays``.
+Record = dict[str, np.ndarray]
+
 
 @dataclass(frozen=True)
 class Job:
@@ -69,7 +72,7 @@ def run_jobs(
     threads: int | None,
     progress: bool,
     description: str,
-) -> list[dict[str, np.ndarray]]:
+) -> list[Record]:
     """Run the jobs whose results are not stored yet, saving each as it
     finishes; return every job's stored result in order."""
     pending = [j for j in jobs if not store.has(j.key)]
@@ -121,9 +124,16 @@ class Settings:
         return self.config.nac.replace(max_trials=min(self.config.nac.max_trials, 3000)) if self.quick else self.config.nac
 
 
-def _stats(records: Sequence[dict], max_trials: int) -> dict:
+def _stats(records: Sequence[Record], max_trials: int) -> dict[str, Any]:
+    """Success and trial counts of a group of learners, and how long they took.
+
+    ``touching`` counts the learners whose final dynamical-system path has a
+    blocked step (slid along an obstacle); ``ds_within_d`` those whose final
+    dynamical-system path ends within the success distance ``d``.
+    """
     trials = np.array([int(r["trials"]) for r in records])
     ok = np.array([bool(r["success"]) for r in records])
+    walls = np.array([float(r["wall_time"]) for r in records])
     return {
         "runs": len(records),
         "solved": int(ok.sum()),
@@ -133,7 +143,10 @@ def _stats(records: Sequence[dict], max_trials: int) -> dict:
         "mean_trials_solved": float(trials[ok].mean()) if ok.any() else None,
         "solved_within_2000": int((ok & (trials <= 2000)).sum()),
         "first_trial": int((ok & (trials == 1)).sum()),
-        "mean_wall_time_s": float(np.mean([float(r["wall_time"]) for r in records])),
+        "mean_wall_time_s": float(walls.mean()),
+        "total_trials": int(trials.sum()),
+        "total_wall_time_s": float(walls.sum()),
+        "touching": int(sum(bool(np.any(r["ds_blocked"])) for r in records)),
         "max_trials": max_trials,
     }
 
@@ -176,7 +189,10 @@ def fig7(s: Settings) -> dict:
         "distance_stop": _stats(dist, cfg_d.max_trials),
         "convergence_stop": _stats(conv, cfg_c.max_trials),
         "rl_alone": _stats(rl, cfg_rl.max_trials),
-        "final_reward_convergence_mean": float(np.mean([r["rewards"][-1] for r in conv])),
+        # the noise-free reward of the means at the stop, not the last noisy trial's
+        "convergence_final_evaluation_mean": float(np.mean([r["evaluation_rewards"][-1] for r in conv])),
+        "convergence_ds_within_d": int(sum(float(r["ds_distance"]) < cfg_c.d for r in conv)),
+        "convergence_modulation_within_d": int(sum(float(r["modulation_distance"]) < cfg_c.d for r in conv)),
         "plate": {
             "center": list(map(float, plate.center)),
             "yaw_deg": float(np.degrees(plate.rpy[2])),
@@ -255,7 +271,7 @@ def fig8(s: Settings) -> dict:
 # -- start sweeps: Figs 9-11, 15 (box) and 12-14 (chess) ------------------------
 def _sweep(
     s: Settings, name: str, make_task: Callable[[np.ndarray], Task], starts: np.ndarray, runs: int, cfg: NACConfig
-) -> tuple[list[list[dict]], list[Task]]:
+) -> tuple[list[list[Record]], list[Task]]:
     task_list = [make_task(st) for st in starts]
     jobs = [Job(f"start{i + 1:02d}_{r:03d}", t, cfg, i * 1000 + r) for i, t in enumerate(task_list) for r in range(runs)]
     recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, name)
@@ -331,12 +347,18 @@ def chess_sweep(s: Settings) -> dict:
 
 
 # -- the paper's literal rules beside the defaults -------------------------------
-VARIANTS: dict[str, tuple[dict, dict]] = {
-    # name: (NACConfig changes, DS changes)
+#: name: (NACConfig changes, DS changes). The paper gives alpha_learn only as
+#: a number in [0, 1], so the plain step is tried at four decades of it. Each
+#: variant's position here fixes its learners' random streams, so new
+#: variants are appended.
+VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "default": ({}, {}),
     "per-step noise (eq 15)": ({"exploration": "step"}, {}),
-    "plain step (eq 30)": ({"step": "plain", "alpha_learn": 0.1}, {}),
+    "plain step (eq 30), alpha_learn 0.1": ({"step": "plain", "alpha_learn": 0.1}, {}),
     "freezing contact": ({}, {"contact": "freeze"}),
+    "plain step (eq 30), alpha_learn 0.001": ({"step": "plain", "alpha_learn": 0.001}, {}),
+    "plain step (eq 30), alpha_learn 0.01": ({"step": "plain", "alpha_learn": 0.01}, {}),
+    "plain step (eq 30), alpha_learn 1": ({"step": "plain", "alpha_learn": 1.0}, {}),
 }
 
 

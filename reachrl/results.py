@@ -37,6 +37,11 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
     return _atomic_write(Path(path), lambda fh: fh.write(text.encode()))
 
 
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8), atomically."""
+    return _atomic_write(Path(path), lambda fh: fh.write(text.encode()))
+
+
 def write_npz(path: str | os.PathLike[str], **arrays: Any) -> Path:
     """Write arrays to a compressed ``.npz``, atomically."""
     return _atomic_write(Path(path), lambda fh: np.savez_compressed(fh, **arrays))
