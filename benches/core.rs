@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::Isometry3;
 use reachrl::collision::Scene;
-use reachrl::ds::{Mode, Reach, Trajectory, Unobstructed, Workspace};
+use reachrl::ds::{DynamicalSystem, Mode, Obstruction, Reach, Trajectory, Unobstructed, Workspace};
 use reachrl::nac::{learn, Learner, NacConfig};
 
 #[path = "fixture.rs"]
@@ -16,6 +16,25 @@ use fixture::{
     arm, basis, box_task, demonstrated_modulation, far_spheres, fixture, resampled,
     scene_without_plate, system, Fixture,
 };
+
+/// One rollout of `u` (the benchmarks' inner loop), returning a value of it.
+fn one_rollout<O: Obstruction>(
+    ds: &DynamicalSystem,
+    f: &Fixture,
+    u: &[f64],
+    obstruction: &mut O,
+    ws: &mut Workspace,
+    traj: &mut Trajectory,
+) -> f64 {
+    let reach = Reach {
+        start: black_box(&f.start),
+        goal: &f.goal,
+        modulation: black_box(u),
+        mode: Mode::Ds,
+    };
+    ds.rollout_into(reach, obstruction, ws, traj);
+    black_box(traj.last()[0])
+}
 
 /// One 200-step rollout of the 4-joint HOAP-3 arm along the demonstrated
 /// modulation: free space, one obstacle, the box scene without the plate
@@ -34,20 +53,7 @@ fn rollout(c: &mut Criterion) {
     let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
     let mut group = c.benchmark_group("rollout_200_steps");
     group.bench_function("free", |bch| {
-        bch.iter(|| {
-            ds.rollout_into(
-                Reach {
-                    start: black_box(&f.start),
-                    goal: &f.goal,
-                    modulation: black_box(&u),
-                    mode: Mode::Ds,
-                },
-                &mut Unobstructed,
-                &mut ws,
-                &mut traj,
-            );
-            black_box(traj.last()[0])
-        })
+        bch.iter(|| one_rollout(&ds, &f, &u, &mut Unobstructed, &mut ws, &mut traj))
     });
     let without_plate = scene_without_plate(&f);
     for (name, bodies) in [
@@ -79,20 +85,7 @@ fn rollout(c: &mut Criterion) {
             "{name}: the benchmark path must be free"
         );
         group.bench_function(name, |bch| {
-            bch.iter(|| {
-                ds.rollout_into(
-                    Reach {
-                        start: black_box(&f.start),
-                        goal: &f.goal,
-                        modulation: black_box(&u),
-                        mode: Mode::Ds,
-                    },
-                    &mut check,
-                    &mut ws,
-                    &mut traj,
-                );
-                black_box(traj.last()[0])
-            })
+            bch.iter(|| one_rollout(&ds, &f, &u, &mut check, &mut ws, &mut traj))
         });
     }
     group.finish();
@@ -116,20 +109,7 @@ fn rollout_scaling(c: &mut Criterion) {
         let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(n, 4));
         let mut check = arm.checker(&scene);
         group.bench_with_input(BenchmarkId::from_parameter(steps), &steps, |bch, _| {
-            bch.iter(|| {
-                ds.rollout_into(
-                    Reach {
-                        start: &f.start,
-                        goal: &f.goal,
-                        modulation: black_box(&u),
-                        mode: Mode::Ds,
-                    },
-                    &mut check,
-                    &mut ws,
-                    &mut traj,
-                );
-                black_box(traj.last()[0])
-            })
+            bch.iter(|| one_rollout(&ds, &f, &u, &mut check, &mut ws, &mut traj))
         });
     }
     group.finish();
@@ -152,7 +132,6 @@ fn kinematics(c: &mut Criterion) {
     )
     .unwrap();
     let ten = Scene::new(&[f.boxes.clone(), far_spheres(6)].concat(), &[]).unwrap();
-    use reachrl::ds::Obstruction;
     for (name, scene) in [
         ("collision_query_1_obstacle", &box_only),
         ("collision_query_10_obstacles", &ten),

@@ -123,7 +123,16 @@ def _experiment(args: argparse.Namespace) -> int:
     out = Path(args.out or f"results/{args.name}")
     config = None
     if args.config is not None:
-        config = load_config(args.config)
+        # A file without `task = ...` configures the task the experiment runs.
+        task = None if args.name == "all" else experiments.EXPERIMENTS[args.name][0]
+        config = load_config(args.config, task=task)
+        if args.name == "all":
+            others = sorted(n for n, (t, _) in experiments.EXPERIMENTS.items() if t != config.task)
+            print(
+                f"reachrl: note: {args.config} configures the {config.task} task; "
+                f"{', '.join(others)} run on their task's shipped settings",
+                file=sys.stderr,
+            )
     t0 = time.perf_counter()
     try:
         summary = experiments.run(

@@ -45,10 +45,17 @@ class Job:
 
 
 class RunStore:
-    """One learner result per ``.npz`` file under ``directory``."""
+    """One learner result per ``.npz`` file under ``directory``.
 
-    def __init__(self, directory: str | os.PathLike[str]) -> None:
+    ``marker`` (a path and its JSON content) records what produced the
+    results; it is written just before the first result, so a command that
+    fails before any learner finishes leaves nothing that would refuse its
+    corrected rerun.
+    """
+
+    def __init__(self, directory: str | os.PathLike[str], marker: tuple[Path, dict[str, Any]] | None = None) -> None:
         self.directory = Path(directory)
+        self.marker = marker
 
     def path(self, key: str) -> Path:
         return self.directory / f"{key}.npz"
@@ -58,6 +65,8 @@ class RunStore:
 
     def save(self, key: str, result: LearningResult) -> None:
         """Store every field of ``result`` (atomically)."""
+        if self.marker is not None and not self.marker[0].exists():
+            write_json(*self.marker)
         result.save(self.path(key))
 
     def load(self, key: str) -> dict[str, np.ndarray]:
@@ -101,6 +110,12 @@ class Settings:
     runs: int | None = None
     quick: bool = False
     progress: bool = True
+    #: The settings marker the store writes with the first result (see :class:`RunStore`).
+    marker: tuple[Path, dict[str, Any]] | None = None
+
+    def store(self) -> RunStore:
+        """The store of this experiment's learners, under ``out/runs``."""
+        return RunStore(self.out / "runs", self.marker)
 
     @property
     def experiment(self) -> ExperimentConfig:
@@ -151,8 +166,9 @@ def _stats(records: Sequence[Record], max_trials: int) -> dict[str, Any]:
     }
 
 
-def _finish(out: Path, name: str, summary: dict, arrays: dict) -> dict:
+def _finish(out: Path, name: str, summary: dict[str, Any], arrays: dict[str, Any]) -> dict[str, Any]:
     summary = {"experiment": name, **summary}
+    plots.close_all()  # the figures are saved; an experiment opens dozens
     write_npz(out / "data.npz", **arrays)
     write_json(out / "summary.json", summary)
     return summary
@@ -171,7 +187,7 @@ def fig7(s: Settings) -> dict:
     out = s.out
     task = tasks.box_task(config=s.config)
     e = s.experiment
-    store = RunStore(out / "runs")
+    store = s.store()
     cfg_d = s.nac.replace(stop="distance")
     cfg_c = s.nac.replace(stop="convergence")
     cfg_rl = s.nac.replace(stop="distance", mode="rl")
@@ -244,7 +260,7 @@ def fig8(s: Settings) -> dict:
         valid.append(True)
         jobs += [Job(f"pos{p:03d}_{r:03d}", task, s.nac, p * 1000 + r) for r in range(e.grid_runs)]
     t0 = time.perf_counter()
-    recs = run_jobs(RunStore(out / "runs"), jobs, s.seed, s.threads, s.progress, "fig8")
+    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, "fig8")
     mean = np.full(len(positions), np.nan)
     solved = np.full(len(positions), np.nan)
     it = iter(recs)
@@ -274,7 +290,7 @@ def _sweep(
 ) -> tuple[list[list[Record]], list[Task]]:
     task_list = [make_task(st) for st in starts]
     jobs = [Job(f"start{i + 1:02d}_{r:03d}", t, cfg, i * 1000 + r) for i, t in enumerate(task_list) for r in range(runs)]
-    recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, name)
+    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, name)
     return [recs[i * runs : (i + 1) * runs] for i in range(len(starts))], task_list
 
 
@@ -374,7 +390,7 @@ def variants(s: Settings) -> dict:
         nac = s.nac.replace(**nac_changes)
         names.append(name)
         jobs += [Job(f"variant{v}_{r:03d}", task, nac, v * 1000 + r) for r in range(e.runs)]
-    recs = run_jobs(RunStore(s.out / "runs"), jobs, s.seed, s.threads, s.progress, "variants")
+    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, "variants")
     rows = {name: _stats(recs[i * e.runs : (i + 1) * e.runs], s.nac.max_trials) for i, name in enumerate(names)}
     plots.variant_bars(rows, path=s.out / "variants")
     summary = {
@@ -426,23 +442,18 @@ def run(name: str, out: str | os.PathLike[str], config: Config | None = None, **
     if cfg.task != task_name:
         raise ValueError(f"experiment {name} runs the {task_name} task but the config is for {cfg.task!r}")
     settings = Settings(config=cfg, out=Path(out), **kw)
-    _claim(settings, name)
-    return fn(settings)
+    return fn(_claim(settings, name))
 
 
-def _claim(s: Settings, name: str) -> None:
-    """Record what produced the results in ``s.out``; refuse to mix in
-    results of other settings (resuming needs the same ones)."""
+def _claim(s: Settings, name: str) -> Settings:
+    """What produced the results in ``s.out``, as the marker its store
+    writes with the first result; refuse to mix in results of other
+    settings (resuming needs the same ones)."""
     marker = s.out / "settings.json"
     mine = {"experiment": name, "seed": s.seed, "quick": s.quick, "runs": s.runs, "config": _jsonable_config(s.config)}
-    if marker.exists():
-        theirs = read_json(marker)
-        if theirs != mine:
-            raise ValueError(
-                f"{s.out} holds results of other settings ({marker}); resume with the same ones or choose another --out"
-            )
-    else:
-        write_json(marker, mine)
+    if marker.exists() and read_json(marker) != mine:
+        raise ValueError(f"{s.out} holds results of other settings ({marker}); resume with the same ones or choose another --out")
+    return replace(s, marker=(marker, mine))
 
 
 def _jsonable_config(c: Config) -> dict:

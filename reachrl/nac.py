@@ -36,6 +36,9 @@ LearnMode = Literal["ds+rl", "rl"]
 StopRule = Literal["distance", "convergence"]
 
 _NAC = DEFAULTS["nac"]
+_MAX_WEIGHT: float = DEFAULTS["bounds"]["reward_weight"]
+#: The largest window or trial budget: far beyond any run, well inside every integer type.
+_MAX_COUNT = 2**31 - 1
 
 #: The type each field of :class:`NACConfig` must have (bool is never a number).
 _INTEGER_FIELDS = ("h", "max_trials", "h_r")
@@ -126,11 +129,16 @@ class NACConfig:
                 if not isinstance(v, str):
                     raise ValueError(f"NACConfig.{f.name} must be one of {OPTIONS[f.name]}, got {v!r}")
             elif f.name in _INTEGER_FIELDS:
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                    raise ValueError(f"NACConfig.{f.name} must be a positive integer, got {v!r}")
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
+                    raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
             elif f.name in ("c1", "c2", "c3"):
                 if v is not None and (not _is_number(v) or not (math.isfinite(v) and v >= 0)):
                     raise ValueError(f"NACConfig.{f.name} must be a non-negative number or None, got {v!r}")
+                if v is not None and v > _MAX_WEIGHT:
+                    raise ValueError(
+                        f"NACConfig.{f.name} must be at most {_MAX_WEIGHT:g} (with the fisher step only the weights' "
+                        f"ratios matter; larger ones overflow the critic), got {v!r}"
+                    )
             elif not _is_number(v):
                 raise ValueError(f"NACConfig.{f.name} must be a number, got {v!r}")
         try:
@@ -518,6 +526,42 @@ def _per_learner(value: Any, n: int, kind: type, name: str) -> list[Any]:
     return items
 
 
+def _learners(
+    tasks: Task | Sequence[Task],
+    config: NACConfig | Sequence[NACConfig] | None,
+    runs: int | None,
+    seed: int,
+    learners: Sequence[int] | None,
+    seeds: Sequence[int] | None,
+    allow_duplicates: bool,
+) -> tuple[list[Task], list[NACConfig], list[int], list[int]]:
+    """Every learner's task, config, seed and learner index, as
+    :func:`learn_many` describes them; refuses counts that disagree and
+    identical learners unless ``allow_duplicates``."""
+    config = NACConfig() if config is None else config
+    sizes = [len(x) for x in (tasks, config) if not isinstance(x, (Task, NACConfig))]
+    sizes += [len(x) for x in (learners, seeds) if x is not None]
+    if runs is not None:
+        sizes.append(_seed(runs, "runs"))
+    n = sizes[0] if sizes else 1
+    if any(m != n for m in sizes):
+        raise ValueError(f"runs, tasks, configs, learners and seeds disagree on the number of learners: {sizes}")
+    task_list = _per_learner(tasks, n, Task, "tasks")
+    cfg_list = _per_learner(config, n, NACConfig, "config")
+    ids = list(range(n)) if learners is None else [_seed(v, f"learners[{i}]") for i, v in enumerate(learners)]
+    seed_list = [_seed(seed, "seed")] * n if seeds is None else [_seed(v, f"seeds[{i}]") for i, v in enumerate(seeds)]
+    if not allow_duplicates:
+        seen: dict[tuple[int, NACConfig, int, int], int] = {}
+        for i, key in enumerate(zip(map(id, task_list), cfg_list, seed_list, ids)):
+            if key in seen:
+                raise ValueError(
+                    f"learners {seen[key]} and {i} have the same task, config, seed and learner index and would give "
+                    "identical results; give distinct learners= or seeds=, or allow_duplicates=True"
+                )
+            seen[key] = i
+    return task_list, cfg_list, seed_list, ids
+
+
 def learn_many(
     tasks: Task | Sequence[Task],
     config: NACConfig | Sequence[NACConfig] | None = None,
@@ -556,29 +600,12 @@ def learn_many(
     -------
     list of LearningResult
     """
-    config = NACConfig() if config is None else config
-    sizes = [len(x) for x in (tasks, config) if not isinstance(x, (Task, NACConfig))]
-    sizes += [len(x) for x in (learners, seeds) if x is not None]
-    if runs is not None:
-        sizes.append(_seed(runs, "runs"))
-    n = sizes[0] if sizes else 1
-    if any(m != n for m in sizes):
-        raise ValueError(f"runs, tasks, configs, learners and seeds disagree on the number of learners: {sizes}")
-    task_list = _per_learner(tasks, n, Task, "tasks")
-    cfg_list = _per_learner(config, n, NACConfig, "config")
-    ids = list(range(n)) if learners is None else [_seed(v, f"learners[{i}]") for i, v in enumerate(learners)]
-    seed_list = [_seed(seed, "seed")] * n if seeds is None else [_seed(v, f"seeds[{i}]") for i, v in enumerate(seeds)]
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-    if not allow_duplicates:
-        seen: dict[tuple[int, NACConfig, int, int], int] = {}
-        for i, key in enumerate(zip(map(id, task_list), cfg_list, seed_list, ids)):
-            if key in seen:
-                raise ValueError(
-                    f"learners {seen[key]} and {i} have the same task, config, seed and learner index and would give "
-                    "identical results; give distinct learners= or seeds=, or allow_duplicates=True"
-                )
-            seen[key] = i
+    task_list, cfg_list, seed_list, ids = _learners(tasks, config, runs, seed, learners, seeds, allow_duplicates)
+    if threads is not None and (
+        isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (1 <= threads <= 4096)
+    ):
+        raise ValueError(f"threads must be a positive integer (at most 4096) or None, got {threads!r}")
+    n = len(task_list)
     if n == 0:
         return []
     run = _core.BatchRun(

@@ -39,6 +39,11 @@ Record = Mapping[str, Any]
 PathArg = str | os.PathLike[str] | None
 
 
+def close_all() -> None:
+    """Close every open figure (after saving them)."""
+    plt.close("all")
+
+
 def save_figure(fig: Figure, path: str | os.PathLike[str], formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
     """Save ``fig`` as ``path`` in every format of ``formats`` (same stem);
     each file is written to a temporary name and moved into place."""

@@ -1,9 +1,15 @@
 """Shared fixtures; the problems themselves are in ``problems.py``."""
 
+import os
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("ci", max_examples=150, print_blob=True)
+settings.register_profile("fuzz", max_examples=100_000, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 sys.path.insert(0, str(Path(__file__).parent))
 

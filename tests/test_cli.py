@@ -81,3 +81,34 @@ def test_results_do_not_depend_on_threads(tmp_path):
     assert [p["mean_trials"] for p in a["per_start"]] == [p["mean_trials"] for p in b["per_start"]]
     with np.load(tmp_path / "a" / "data.npz") as za, np.load(tmp_path / "b" / "data.npz") as zb:
         np.testing.assert_array_equal(za["trials"], zb["trials"])
+
+
+def test_an_experiment_file_without_a_task_configures_the_experiments_task(tmp_path, capsys):
+    chess = tmp_path / "chess_override.toml"
+    chess.write_text("[nac]\nmax_trials = 40\n")  # no task = "chess": it is the experiment's
+    out = tmp_path / "fig13"
+    args = ["experiment", "fig13", "--quick", "--runs", "1", "--config", str(chess), "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    assert json.loads((out / "summary.json").read_text())["settings"]["nac"]["max_trials"] == 40
+    # `all` applies a file to the task it configures and says what runs on defaults
+    box = tmp_path / "box_override.toml"
+    box.write_text('task = "box"\n[nac]\nmax_trials = 30\n')
+    assert (
+        main(
+            ["experiment", "all", "--quick", "--runs", "1", "--config", str(box), "--out", str(tmp_path / "all"), "--no-progress"]
+        )
+        == 0
+    )
+    err = capsys.readouterr().err
+    assert "configures the box task" in err and "fig13 run on their task's shipped settings" in err
+
+
+def test_a_command_that_fails_before_any_result_leaves_no_marker(tmp_path, capsys):
+    out = tmp_path / "fig7"
+    # a seed of 2**64 is refused when the learners start, before any result
+    assert main(["experiment", "fig7", "--quick", "--seed", str(2**64), "--out", str(out), "--no-progress"]) == 2
+    assert "below 2**64" in capsys.readouterr().err
+    assert not (out / "settings.json").exists()
+    # the corrected command is not refused as "results of other settings"
+    assert main(["experiment", "fig7", "--quick", "--runs", "1", "--out", str(out), "--no-progress"]) == 0
+    assert (out / "settings.json").exists()

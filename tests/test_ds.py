@@ -22,9 +22,9 @@ def test_rust_matches_numpy_reference(mode):
     for _ in range(25):
         s = int(rng.integers(1, 8))
         lim, start, goal = random_case(rng, s)
-        alpha = rng.uniform(2, 30)
-        beta = alpha / rng.uniform(2, 6)
         dt = rng.choice([0.01, 0.02, 0.05])
+        alpha = rng.uniform(2, min(30, 1 / dt))  # alpha * dt <= 1, the paper's per-step bound
+        beta = alpha / rng.uniform(2, 6)
         T = rng.uniform(0.5, 3.0)
         ds = DynamicalSystem(alpha, beta, dt, T, lim)
         u = rng.normal(scale=2.0, size=(ds.n_samples, s))

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import reference as ref
 
+import reachrl
 from reachrl import Box, NACConfig, Scene, Task, learn, learn_many
 
 
@@ -169,3 +170,14 @@ def test_convergence_stop_records_the_reward_of_the_means(blocked_reach):
     assert res.evaluation_trials[0] == 1 and np.all(np.diff(res.evaluation_trials) > 0)
     # the first evaluation is trial 1's reward: the demonstrated means, no noise
     assert res.evaluation_rewards[0] == res.rewards[0]
+
+
+def test_values_that_cannot_work_are_refused_with_the_bound(blocked_reach):
+    # a huge weight overflowed the critic: 300 trials, 0 updates, no error
+    with pytest.raises(ValueError, match="NACConfig.c2 must be at most 1e"):
+        NACConfig(c2=1e308)
+    # alpha * dt far above 1: the Euler step of eq 8-9 diverges
+    with pytest.raises(ValueError, match=r"alpha \* dt must be at most 1"):
+        reachrl.DynamicalSystem(alpha=1e9, beta=1e9, dof=2)
+    with pytest.raises(ValueError, match=r"beta \* dt must be at most 1"):
+        reachrl.DynamicalSystem(alpha=10.0, beta=60.0, dof=2)

@@ -8,7 +8,7 @@ use super::scene::Scene;
 use super::shapes::{separation, touching, ParryShape};
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::Obstruction;
-use crate::error::Error;
+use crate::error::{invalid, Error};
 use crate::kinematics::Chain;
 
 /// One collision primitive of a moving link.
@@ -100,7 +100,7 @@ impl Arm {
             arm: self,
             scene,
             poses: vec![Isometry3::identity(); self.chain.links.len()],
-            memo: SubsetMemo::new(self),
+            memo: None,
         }
     }
 
@@ -159,7 +159,9 @@ pub struct ArmInScene<'a> {
     arm: &'a Arm,
     scene: &'a Scene,
     poses: Vec<Isometry3<f64>>,
-    memo: SubsetMemo,
+    /// Built on the first blocked `slide` step: `freeze` never needs it, and
+    /// its size grows as 2^joints.
+    memo: Option<SubsetMemo>,
 }
 
 impl ArmInScene<'_> {
@@ -187,29 +189,52 @@ impl Obstruction for ArmInScene<'_> {
         self.arm.collides(&self.poses, self.scene, first_moved)
     }
 
-    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
-        self.memo.begin(&self.arm.chain, xs, cand);
+    fn check_start(&mut self, q: &[f64]) -> Result<(), Error> {
+        if !self.blocks(q, 0) {
+            return Ok(());
+        }
+        let pairs: Vec<String> = self
+            .arm
+            .touches(q, self.scene)?
+            .into_iter()
+            .map(|t| format!("{:?} touches {:?}", t.link, t.obstacle))
+            .collect();
+        Err(invalid(format!(
+            "the start configuration is in collision: {}",
+            pairs.join(", ")
+        )))
     }
 
-    fn blocks_subset(&mut self, _trial: &[f64], mask: u32, first_moved: usize) -> bool {
+    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
+        let arm = self.arm;
+        self.memo
+            .get_or_insert_with(|| SubsetMemo::new(arm))
+            .begin(&arm.chain, xs, cand);
+    }
+
+    fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
         if self.scene.obstacles.is_empty() {
             return false;
         }
-        let chain = &self.arm.chain;
-        for (i, ls) in self.arm.shapes.iter().enumerate() {
+        let (arm, scene) = (self.arm, self.scene);
+        let Some(memo) = self.memo.as_mut() else {
+            return self.blocks(trial, first_moved);
+        };
+        let chain = &arm.chain;
+        for (i, ls) in arm.shapes.iter().enumerate() {
             if ls.last_q_index < first_moved {
                 continue;
             }
             let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
-            let verdict = match self.memo.verdicts[i][key] {
+            let verdict = match memo.verdicts[i][key] {
                 Verdict::Unknown => {
-                    let pose = self.memo.pose(chain, ls.link, mask) * ls.local;
-                    let v = if self.arm.shape_collides(ls, &pose, self.scene) {
+                    let pose = memo.pose(chain, ls.link, mask) * ls.local;
+                    let v = if arm.shape_collides(ls, &pose, scene) {
                         Verdict::Blocked
                     } else {
                         Verdict::Free
                     };
-                    self.memo.verdicts[i][key] = v;
+                    memo.verdicts[i][key] = v;
                     v
                 }
                 known => known,

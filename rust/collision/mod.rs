@@ -35,6 +35,26 @@ mod tests {
         )
         .unwrap()
     }
+    /// The unmodulated dynamical system of `arm` from `start` to `goal` in `scene`.
+    fn unmodulated(
+        arm: &Arm,
+        scene: &Scene,
+        contact: Contact,
+        start: &[f64],
+        goal: &[f64],
+    ) -> Result<crate::ds::Trajectory, crate::Error> {
+        let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone())?;
+        let ds = DynamicalSystem::new(DsParams::default(), limits, contact)?;
+        let zero = vec![0.0; ds.n_samples() * start.len()];
+        let reach = Reach {
+            start,
+            goal,
+            modulation: &zero,
+            mode: Mode::Ds,
+        };
+        ds.rollout(reach, &mut arm.checker(scene))
+    }
+
     #[test]
     fn forearm_capsule_against_boxes_at_known_distances() {
         let arm = arm();
@@ -88,24 +108,10 @@ mod tests {
         )
         .unwrap();
         let scene = Scene::new(&[wall], &[]).unwrap();
-        let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
         let start = [0.0, -0.05, 0.0, -0.05];
         let goal = [1.4, -1.0, 0.0, -0.05];
         for contact in [Contact::Freeze, Contact::Slide] {
-            let ds = DynamicalSystem::new(DsParams::default(), limits.clone(), contact).unwrap();
-            let zero = vec![0.0; ds.n_samples() * 4];
-            let mut check = arm.checker(&scene);
-            let traj = ds
-                .rollout(
-                    Reach {
-                        start: &start,
-                        goal: &goal,
-                        modulation: &zero,
-                        mode: Mode::Ds,
-                    },
-                    &mut check,
-                )
-                .unwrap();
+            let traj = unmodulated(&arm, &scene, contact, &start, &goal).unwrap();
             assert!(
                 traj.blocked_steps() > 0,
                 "{contact:?} should touch the wall"
@@ -127,5 +133,55 @@ mod tests {
                 ),
             }
         }
+    }
+
+    /// A serial arm of `n` revolute joints about y, each link a 5 cm capsule.
+    fn long_arm(n: usize) -> Arm {
+        let mut text = String::from(r#"<robot name="snake"><link name="l0"/>"#);
+        for i in 1..=n {
+            text += &format!(
+                r#"<link name="l{i}"><collision><origin xyz="0.025 0 0"/>
+                   <geometry><capsule radius="0.005" length="0.04"/></geometry></collision></link>
+                   <joint name="j{i}" type="revolute"><parent link="l{p}"/><child link="l{i}"/>
+                   <origin xyz="0.05 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>"#,
+                p = i - 1
+            );
+        }
+        text += "</robot>";
+        Arm::new(Chain::from_urdf_str(&text, &ChainSpec::default()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn freeze_on_a_long_arm_needs_no_subset_memory() {
+        // 32 joints: a subset memo would need 2^33 poses for the last link.
+        let n = 32;
+        let arm = long_arm(n);
+        let wall = Body::new(
+            "wall",
+            Primitive::Box {
+                half_extents: Vector3::new(2.0, 2.0, 0.01),
+            },
+            [0.0, 0.0, -0.3],
+            [0.0; 3],
+        )
+        .unwrap();
+        let scene = Scene::new(&[wall], &[]).unwrap();
+        let traj =
+            unmodulated(&arm, &scene, Contact::Freeze, &vec![0.0; n], &vec![0.3; n]).unwrap();
+        assert!(traj.blocked_steps() > 0, "the arm curls down into the wall");
+        assert!(!arm.in_collision(traj.last(), &scene).unwrap());
+    }
+
+    #[test]
+    fn a_rollout_from_a_start_in_collision_is_refused_with_the_pair_named() {
+        let arm = arm();
+        let pea = cube([0.2, -0.111, 0.0], 0.003);
+        let scene = Scene::new(&[pea], &[]).unwrap();
+        let (start, goal) = ([0.0, -0.05, 0.0, -0.05], [1.4, -1.0, 0.0, -0.05]);
+        let err = unmodulated(&arm, &scene, Contact::Slide, &start, &goal).unwrap_err();
+        assert!(
+            err.to_string().contains("\"forearm\" touches \"cube\""),
+            "{err}"
+        );
     }
 }

@@ -7,6 +7,7 @@
 //! the obstacle from the learner.
 
 use super::Workspace;
+use crate::error::Error;
 
 /// Largest number of joints the `slide` contact model enumerates subsets for.
 pub const MAX_SLIDE_JOINTS: usize = 16;
@@ -29,6 +30,14 @@ pub trait Obstruction {
     /// lowest index of a joint that differs from the last free configuration:
     /// links before it have not moved and need not be tested again.
     fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool;
+
+    /// Checks a rollout's start: an error naming what touches if the arm is
+    /// blocked there. Every state a rollout accepts is free, which is what
+    /// the `first_moved` shortcut of [`Self::blocks`] relies on; a start in
+    /// collision would break it, so the validated rollouts refuse one.
+    fn check_start(&mut self, _q: &[f64]) -> Result<(), Error> {
+        Ok(())
+    }
 
     /// Called when a blocked step starts trying subsets of its joints: every
     /// configuration [`Self::blocks_subset`] then sees takes each joint from

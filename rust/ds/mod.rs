@@ -64,6 +64,10 @@ impl Default for DsParams {
 }
 
 impl DsParams {
+    /// Checks the constants. The paper's `alpha` and `beta` are per-step
+    /// constants in [0, 1]; here they are rates, so `alpha * dt` and
+    /// `beta * dt` must lie in (0, 1]: beyond that the explicit Euler step
+    /// of eq 8-9 overshoots, and beyond 2 it diverges.
     pub fn validate(&self) -> Result<(), Error> {
         for (name, v) in [
             ("alpha", self.alpha),
@@ -74,6 +78,14 @@ impl DsParams {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(format!(
                     "{name} must be positive and finite, got {v}"
+                )));
+            }
+        }
+        for (name, v) in [("alpha", self.alpha), ("beta", self.beta)] {
+            if v * self.dt > 1.0 {
+                return Err(invalid(format!(
+                    "{name} * dt must be at most 1 (the paper's per-step constant), got {name} = {v} /s with dt = {} s",
+                    self.dt
                 )));
             }
         }
@@ -216,6 +228,7 @@ impl DynamicalSystem {
         obstruction: &mut O,
     ) -> Result<Trajectory, Error> {
         self.check_inputs(&reach)?;
+        obstruction.check_start(reach.start)?;
         let mut ws = Workspace::new(self.dof());
         let mut traj = Trajectory::new(self.n_samples(), self.dof());
         self.rollout_into(reach, obstruction, &mut ws, &mut traj);
@@ -278,6 +291,7 @@ impl DynamicalSystem {
         };
         for i in 0..m {
             self.check_inputs(&reach(i))
+                .and_then(|_| obstruction.check_start(reach(i).start))
                 .map_err(|e| invalid(format!("rollout {i}: {e}")))?;
         }
         let mut ws = Workspace::new(s);
@@ -511,10 +525,22 @@ mod tests {
             let r = reach(start, &zero2, modulation, Mode::Ds);
             assert!(ds.rollout(r, &mut Unobstructed).is_err());
         }
-        let bad = DsParams {
-            dt: -1.0,
-            ..DsParams::default()
-        };
-        assert!(DynamicalSystem::new(bad, JointLimits::unlimited(2), Contact::Slide).is_err());
+        for bad in [
+            DsParams {
+                dt: -1.0,
+                ..DsParams::default()
+            },
+            // alpha * dt = 2: the Euler step of eq 8-9 no longer settles
+            DsParams {
+                alpha: 100.0,
+                ..DsParams::default()
+            },
+            DsParams {
+                beta: f64::NAN,
+                ..DsParams::default()
+            },
+        ] {
+            assert!(DynamicalSystem::new(bad, JointLimits::unlimited(2), Contact::Slide).is_err());
+        }
     }
 }

@@ -20,12 +20,31 @@ pub struct ChainSpec {
     pub ignore_meshes: bool,
 }
 
-/// A URDF `origin`: translation `xyz`, then roll-pitch-yaw `rpy`.
-fn pose(xyz: &[f64; 3], rpy: &[f64; 3]) -> Isometry3<f64> {
-    Isometry3::from_parts(
+/// A URDF `origin`: translation `xyz`, then roll-pitch-yaw `rpy`; `what`
+/// names the element in the error a non-finite value gets.
+fn pose(origin: &urdf_rs::Pose, what: &str) -> Result<Isometry3<f64>, Error> {
+    let (xyz, rpy) = (origin.xyz.0, origin.rpy.0);
+    if !xyz.iter().chain(&rpy).all(|v| v.is_finite()) {
+        return Err(Error::Urdf(format!(
+            "{what} has a non-finite origin (xyz {xyz:?}, rpy {rpy:?})"
+        )));
+    }
+    Ok(Isometry3::from_parts(
         Translation3::new(xyz[0], xyz[1], xyz[2]),
         UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    )
+    ))
+}
+
+/// A collision primitive's size: positive and finite (a capsule's length may be 0).
+fn size(v: f64, what: &str, zero_ok: bool) -> Result<f64, Error> {
+    if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) {
+        Ok(v)
+    } else {
+        Err(Error::Urdf(format!(
+            "{what} must be {} and finite, got {v}",
+            if zero_ok { "non-negative" } else { "positive" }
+        )))
+    }
 }
 
 /// The links of a URDF by name and, for every child link, its parent joint.
@@ -37,8 +56,18 @@ struct Tree<'a> {
 
 impl<'a> Tree<'a> {
     fn new(robot: &'a urdf_rs::Robot) -> Result<Self, Error> {
-        let links: HashMap<&str, &urdf_rs::Link> =
-            robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+        for l in &robot.links {
+            if links.insert(l.name.as_str(), l).is_some() {
+                return Err(Error::Urdf(format!("two links are named {:?}", l.name)));
+            }
+        }
+        let mut joint_names = HashSet::new();
+        for j in &robot.joints {
+            if !joint_names.insert(j.name.as_str()) {
+                return Err(Error::Urdf(format!("two joints are named {:?}", j.name)));
+            }
+        }
         let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
         for j in &robot.joints {
             for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
@@ -170,6 +199,12 @@ fn chain_joint(
             JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
             _ => (j.limit.lower, j.limit.upper),
         };
+        if kind != JointKind::Continuous && !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::Urdf(format!(
+                "joint {:?} has non-finite limits [{lo}, {hi}]",
+                j.name
+            )));
+        }
         if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
             return Err(Error::Urdf(format!(
                 "joint {:?} needs limits with lower < upper, got [{lo}, {hi}] (a missing <limit> reads as [0, 0])",
@@ -178,7 +213,7 @@ fn chain_joint(
         }
         Some((lo, hi))
     };
-    let origin = pose(&j.origin.xyz.0, &j.origin.rpy.0);
+    let origin = pose(&j.origin, &format!("joint {:?}", j.name))?;
     let joint = ChainJoint {
         name: j.name.clone(),
         kind,
@@ -204,18 +239,26 @@ fn chain_link(
 ) -> Result<ChainLink, Error> {
     let mut collisions = Vec::new();
     for c in &link.collision {
+        let what = |field: &str| format!("link {:?}: collision {field}", link.name);
         let prim = match &c.geometry {
-            urdf_rs::Geometry::Box { size } => Primitive::Box {
-                half_extents: Vector3::from(size.0) * 0.5,
+            urdf_rs::Geometry::Box { size: s } => {
+                for v in s.0 {
+                    size(v, &what("box size"), false)?;
+                }
+                Primitive::Box {
+                    half_extents: Vector3::from(s.0) * 0.5,
+                }
+            }
+            urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere {
+                radius: size(*radius, &what("sphere radius"), false)?,
             },
-            urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: *radius },
             urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
-                radius: *radius,
-                length: *length,
+                radius: size(*radius, &what("cylinder radius"), false)?,
+                length: size(*length, &what("cylinder length"), false)?,
             },
             urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
-                radius: *radius,
-                length: *length,
+                radius: size(*radius, &what("capsule radius"), false)?,
+                length: size(*length, &what("capsule length"), true)?,
             },
             urdf_rs::Geometry::Mesh { filename, .. } => {
                 if ignore_meshes {
@@ -230,7 +273,11 @@ fn chain_link(
                 )));
             }
         };
-        collisions.push((prim, pose(&c.origin.xyz.0, &c.origin.rpy.0)));
+        let placement = pose(
+            &c.origin,
+            &format!("a collision element of link {:?}", link.name),
+        )?;
+        collisions.push((prim, placement));
     }
     Ok(ChainLink {
         name: link.name.clone(),
@@ -324,6 +371,212 @@ mod tests {
             <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#;
         assert!(
             matches!(Chain::from_urdf_str(no_limit, &ChainSpec::default()), Err(Error::Urdf(m)) if m.contains("limits"))
+        );
+    }
+
+    /// A two-link arm whose pieces a test replaces.
+    fn arm(origin: &str, limit: &str, geometry: &str, second_joint: &str) -> String {
+        format!(
+            r#"<robot name="r"><link name="a"/>
+            <link name="b"><collision><geometry>{geometry}</geometry></collision></link>
+            <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+              <origin {origin}/><axis xyz="0 0 1"/><limit {limit} effort="1" velocity="1"/></joint>
+            {second_joint}</robot>"#
+        )
+    }
+
+    fn refused(text: &str, needle: &str) {
+        match Chain::from_urdf_str(text, &ChainSpec::default()) {
+            Err(Error::Urdf(m)) => assert!(m.contains(needle), "{m:?} should name {needle:?}"),
+            other => panic!("accepted, or the wrong error: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn non_finite_values_duplicates_and_bad_sizes_are_refused_with_the_element_named() {
+        let ok = (
+            r#"xyz="0 0 0.1" rpy="0 0 0""#,
+            r#"lower="-1" upper="1""#,
+            r#"<capsule radius="0.01" length="0.1"/>"#,
+        );
+        assert!(Chain::from_urdf_str(&arm(ok.0, ok.1, ok.2, ""), &ChainSpec::default()).is_ok());
+        refused(
+            &arm(r#"xyz="0 -inf 0""#, ok.1, ok.2, ""),
+            "joint \"j\" has a non-finite origin",
+        );
+        refused(
+            &arm(r#"xyz="0 0 0" rpy="nan 0 0""#, ok.1, ok.2, ""),
+            "non-finite origin",
+        );
+        refused(
+            &arm(ok.0, r#"lower="-inf" upper="1""#, ok.2, ""),
+            "non-finite limits",
+        );
+        refused(
+            &arm(ok.0, r#"lower="1" upper="-1""#, ok.2, ""),
+            "lower < upper",
+        );
+        refused(
+            &arm(ok.0, ok.1, r#"<capsule radius="0.01" length="-0.1"/>"#, ""),
+            "capsule length must be non-negative",
+        );
+        refused(
+            &arm(ok.0, ok.1, r#"<sphere radius="0"/>"#, ""),
+            "sphere radius must be positive",
+        );
+        refused(
+            &arm(ok.0, ok.1, r#"<box size="0.1 nan 0.1"/>"#, ""),
+            "box size",
+        );
+        refused(
+            &arm(ok.0, ok.1, r#"<cylinder radius="0.1" length="-2"/>"#, ""),
+            "link \"b\": collision cylinder length",
+        );
+        let twin = r#"<link name="c"/><joint name="j" type="fixed"><parent link="b"/><child link="c"/></joint>"#;
+        refused(&arm(ok.0, ok.1, ok.2, twin), "two joints are named \"j\"");
+        let twin_link = r#"<link name="b"/>"#;
+        refused(
+            &arm(ok.0, ok.1, ok.2, twin_link),
+            "two links are named \"b\"",
+        );
+    }
+}
+
+/// Random mutants of a real URDF through the whole path a user's file takes
+/// (parse, chain, collision shapes, forward kinematics, Jacobian, IK,
+/// collision queries): every mutant is refused with an error or gives finite
+/// numbers, and none panics. `REACHRL_FUZZ_CASES` sets the count (default
+/// 3000; the harness was run once with 100 000).
+#[cfg(test)]
+mod fuzz {
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+
+    use nalgebra::Vector3;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::collision::{Arm, Body, Scene};
+    use crate::kinematics::{IkOptions, HOAP3_URDF};
+
+    const NUMBERS: [&str; 12] = [
+        "nan", "inf", "-inf", "-1", "0", "1e308", "-0", "", "1e-320", "3 4", "x", "1 2 3 4",
+    ];
+
+    /// One mutant: a few edits of numbers, spans and tags.
+    fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
+        let mut s = text.to_string();
+        for _ in 0..rng.random_range(1..4) {
+            let len = s.len();
+            if len == 0 {
+                break;
+            }
+            let at = rng.random_range(0..len);
+            let at = (0..=at).rev().find(|&i| s.is_char_boundary(i)).unwrap_or(0);
+            match rng.random_range(0..6) {
+                // replace the number (or word) at a quote with a hostile one
+                0 => {
+                    if let Some(q) = s[at..].find('"').map(|q| q + at + 1) {
+                        let end = s[q..].find('"').map_or(s.len(), |e| e + q);
+                        let pick = NUMBERS[rng.random_range(0..NUMBERS.len())];
+                        s.replace_range(q..end, pick);
+                    }
+                }
+                // delete a span
+                1 => {
+                    let end = (at + rng.random_range(1..40)).min(len);
+                    let end = (end..=len).find(|&i| s.is_char_boundary(i)).unwrap_or(len);
+                    s.replace_range(at..end, "");
+                }
+                // duplicate an element
+                2 => {
+                    if let Some(open) = s[at..].find('<').map(|o| o + at) {
+                        if let Some(close) = s[open..].find('>').map(|c| c + open + 1) {
+                            let piece = s[open..close].to_string();
+                            s.insert_str(close, &piece);
+                        }
+                    }
+                }
+                // rename a link or joint to an existing name
+                3 => s = s.replacen("forearm", "upper_arm", 1),
+                // flip a joint's type
+                4 => {
+                    let kinds = ["fixed", "continuous", "prismatic", "floating", "planar"];
+                    s = s.replacen("revolute", kinds[rng.random_range(0..kinds.len())], 1);
+                }
+                // a stray byte
+                _ => s.insert(at, ['<', '>', '"', '&', '\0', 'é'][rng.random_range(0..6)]),
+            }
+        }
+        s
+    }
+
+    /// The queries a user runs on an accepted chain; every number finite.
+    fn exercise(chain: Chain, rng: &mut ChaCha8Rng) {
+        let q: Vec<f64> = (0..chain.dof())
+            .map(|d| {
+                let (lo, hi) = (chain.lower[d].max(-3.0), chain.upper[d].min(3.0));
+                lo + (hi - lo) * rng.random::<f64>()
+            })
+            .collect();
+        for pose in chain.link_poses(&q).unwrap() {
+            assert!(pose.translation.vector.iter().all(|v| v.is_finite()));
+            assert!(pose.rotation.coords.iter().all(|v| v.is_finite()));
+        }
+        assert!(chain.jacobian(&q).unwrap().iter().all(|v| v.is_finite()));
+        let opts = IkOptions {
+            restarts: 1,
+            max_iterations: 20,
+            ..IkOptions::default()
+        };
+        let ik = chain.ik(&[0.1, -0.1, 0.0], &q, &opts).unwrap();
+        assert!(ik.q.iter().all(|v| v.is_finite()));
+        if let Ok(arm) = Arm::new(chain) {
+            let wall = Body::new(
+                "wall",
+                crate::kinematics::Primitive::Box {
+                    half_extents: Vector3::new(0.1, 0.1, 0.01),
+                },
+                [0.1, -0.1, -0.05],
+                [0.0; 3],
+            )
+            .unwrap();
+            let scene = Scene::new(&[wall], &[]).unwrap();
+            let d = arm.distance(&q, &scene).unwrap();
+            assert!(d >= 0.0 && !d.is_nan());
+            arm.in_collision(&q, &scene).unwrap();
+        }
+    }
+
+    #[test]
+    fn mutated_urdfs_are_refused_or_give_finite_numbers_and_never_panic() {
+        let cases: usize = std::env::var("REACHRL_FUZZ_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3000);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut accepted, mut refused) = (0, 0);
+        for case in 0..cases {
+            let text = mutate(HOAP3_URDF, &mut rng);
+            let outcome = catch_unwind(AssertUnwindSafe(|| {
+                match Chain::from_urdf_str(&text, &ChainSpec::default()) {
+                    Ok(chain) => {
+                        exercise(chain, &mut rng);
+                        true
+                    }
+                    Err(_) => false,
+                }
+            }));
+            match outcome {
+                Ok(true) => accepted += 1,
+                Ok(false) => refused += 1,
+                Err(_) => panic!("mutant {case} panicked:\n{text}"),
+            }
+        }
+        eprintln!("{cases} URDF mutants: {accepted} accepted, {refused} refused");
+        assert!(
+            accepted > 0 && refused > 0,
+            "{accepted} accepted, {refused} refused"
         );
     }
 }

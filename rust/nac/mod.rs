@@ -23,7 +23,7 @@ pub use config::{CriticKind, Exploration, LearnMode, NacConfig, StepRule, Stop};
 pub use exploration::trial_seed;
 pub use learner::{learn, Learner, Probe};
 pub use result::LearningResult;
-pub use task::{Reward, Task, TaskScene};
+pub use task::{Reward, Task, TaskScene, MAX_WEIGHT};
 
 #[cfg(test)]
 pub(crate) mod tests {

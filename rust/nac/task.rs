@@ -13,6 +13,9 @@ use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Reach, Trajectory
 use crate::error::{check_vector, invalid, Error};
 use crate::options::RewardKind;
 
+/// The largest reward weight accepted.
+pub const MAX_WEIGHT: f64 = 1e9;
+
 /// The episodic reward (eq 16 for the box task, eq 33 for the chess task).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reward {
@@ -32,6 +35,13 @@ impl Reward {
         if cs.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
             return Err(invalid(format!(
                 "reward weights must be non-negative and finite, got {cs:?}"
+            )));
+        }
+        // With the fisher step only the weights' ratios matter; weights this
+        // large only bring the critic's statistics near overflow.
+        if cs.iter().any(|c| *c > MAX_WEIGHT) {
+            return Err(invalid(format!(
+                "reward weights must be at most {MAX_WEIGHT:e} (only their ratios matter), got {cs:?}"
             )));
         }
         Ok(())
@@ -114,14 +124,7 @@ impl Task {
         check_vector("goal", &self.goal, s)?;
         let rest = vec![0.0; self.ds.n_samples() * s];
         self.ds.check_inputs(&self.reach(&rest, Mode::Ds))?;
-        if let Some(arm) = &self.arm {
-            if arm.in_collision(&self.start, &self.scene)? {
-                return Err(invalid(
-                    "the start configuration is in collision with the scene",
-                ));
-            }
-        }
-        Ok(())
+        self.scene_checker().check_start(&self.start)
     }
 }
 
@@ -137,6 +140,13 @@ impl Obstruction for TaskScene<'_> {
         match self {
             TaskScene::Free(u) => u.blocks(q, first_moved),
             TaskScene::Arm(a) => a.blocks(q, first_moved),
+        }
+    }
+
+    fn check_start(&mut self, q: &[f64]) -> Result<(), Error> {
+        match self {
+            TaskScene::Free(u) => u.check_start(q),
+            TaskScene::Arm(a) => a.check_start(q),
         }
     }
 }

@@ -110,6 +110,10 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         reward.set_item(*name, Reward::default_weights(*kind).to_vec())?;
     }
     out.set_item("reward", reward)?;
+
+    let bounds = PyDict::new(py);
+    bounds.set_item("reward_weight", crate::nac::MAX_WEIGHT)?;
+    out.set_item("bounds", bounds)?;
     Ok(out)
 }
 
