@@ -2,14 +2,48 @@
 
 An implementation of Guenter, Hersch, Calinon & Billard (2007), *Reinforcement
 learning for imitating constrained reaching movements*, with a Rust core.
+
+The names below are imported when first used, so ``import reachrl`` (and the
+``reachrl`` command's ``--help``) stays fast.
 """
 
-from .demos import Demonstrations
-from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
-from .gmr import GMR, ModulationBasis
-from .nac import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
-from .robot import IKResult, Robot, URDFError
-from .scene import Box, Capsule, Cylinder, Scene, Sphere
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .demos import Demonstrations
+    from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
+    from .gmr import GMR, ModulationBasis
+    from .nac import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
+    from .robot import IKResult, Robot, URDFError
+    from .scene import Box, Capsule, Cylinder, Scene, Sphere
+
+#: Public name -> the module that defines it.
+_HOME = {
+    "Demonstrations": "demos",
+    "DynamicalSystem": "ds",
+    "Trajectory": "ds",
+    "gamma": "ds",
+    "joint_limit_factor": "ds",
+    "GMR": "gmr",
+    "ModulationBasis": "gmr",
+    "Interrupted": "nac",
+    "LearningResult": "nac",
+    "NACConfig": "nac",
+    "Task": "nac",
+    "learn": "nac",
+    "learn_many": "nac",
+    "IKResult": "robot",
+    "Robot": "robot",
+    "URDFError": "robot",
+    "Box": "scene",
+    "Capsule": "scene",
+    "Cylinder": "scene",
+    "Scene": "scene",
+    "Sphere": "scene",
+}
 
 __all__ = [
     "Box",
@@ -21,17 +55,29 @@ __all__ = [
     "IKResult",
     "Interrupted",
     "LearningResult",
-    "NACConfig",
-    "Task",
-    "learn",
-    "learn_many",
     "ModulationBasis",
+    "NACConfig",
     "Robot",
     "Scene",
     "Sphere",
+    "Task",
     "Trajectory",
     "URDFError",
     "gamma",
     "joint_limit_factor",
+    "learn",
+    "learn_many",
 ]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        value = getattr(import_module(f".{_HOME[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'reachrl' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_HOME])

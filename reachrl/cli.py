@@ -7,13 +7,15 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
+from .catalogue import EXPERIMENT_TASKS, TaskName
 
-from . import experiments, plots, tasks
-from .config import Config, ConfigError, TaskName, default_config, load_config
-from .nac import Interrupted, learn
-from .results import write_json, write_npz, write_text
+if TYPE_CHECKING:
+    from .config import Config
+
+# The package's modules are imported inside the commands: --help and argument
+# errors answer without loading numpy, scikit-learn or matplotlib.
 
 DESCRIPTION = """\
 reachrl: improve demonstrated robot reaching movements by reinforcement
@@ -41,6 +43,8 @@ experiments (the paper's section 3, synthetic demonstrations):
 
 
 def _config(args: argparse.Namespace, task: TaskName) -> Config:
+    from .config import ConfigError, default_config, load_config
+
     if args.config is None:
         return default_config(task)
     cfg = load_config(args.config, task=task)
@@ -50,6 +54,12 @@ def _config(args: argparse.Namespace, task: TaskName) -> Config:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from . import tasks
+    from .nac import learn
+    from .results import write_json, write_npz
+
     out = Path(args.out or "results/demo")
     t0 = time.perf_counter()
     if args.task == "ds":
@@ -82,6 +92,8 @@ def _demo(args: argparse.Namespace) -> int:
         ds_hand=res.ds_hand,
         modulation_hand=res.modulation_hand,
     )
+    from . import plots  # matplotlib only when a figure is drawn
+
     plots.fig6(task, task.hand_path(unlearned.positions), res.to_arrays(), None, path=out / f"demo_{args.task}")
     print(f"{args.task} task, mode {cfg.nac.mode}, seed {args.seed}")
     print(
@@ -98,7 +110,10 @@ def _demo(args: argparse.Namespace) -> int:
 
 def _demo_ds(out: Path) -> int:
     """One rollout of the unmodulated dynamical system on built-in defaults."""
+    import numpy as np
+
     from .ds import DynamicalSystem
+    from .results import write_json
 
     ds = DynamicalSystem(joint_limits=np.radians([[-90, 150], [-95, 0], [-90, 90], [-114, 0]]))
     start, goal = np.radians([40.0, -10.0, 0.0, -20.0]), np.radians([10.0, -40.0, 20.0, -80.0])
@@ -120,14 +135,18 @@ def _demo_ds(out: Path) -> int:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from . import experiments
+    from .config import load_config
+    from .nac import Interrupted
+
     out = Path(args.out or f"results/{args.name}")
     config = None
     if args.config is not None:
         # A file without `task = ...` configures the task the experiment runs.
-        task = None if args.name == "all" else experiments.EXPERIMENTS[args.name][0]
+        task = None if args.name == "all" else EXPERIMENT_TASKS[args.name]
         config = load_config(args.config, task=task)
         if args.name == "all":
-            others = sorted(n for n, (t, _) in experiments.EXPERIMENTS.items() if t != config.task)
+            others = sorted(n for n, t in EXPERIMENT_TASKS.items() if t != config.task)
             print(
                 f"reachrl: note: {args.config} configures the {config.task} task; "
                 f"{', '.join(others)} run on their task's shipped settings",
@@ -175,6 +194,7 @@ def _describe(name: str, s: dict) -> str:
 
 def _report(args: argparse.Namespace) -> int:
     from . import report
+    from .results import write_text
 
     if args.copy_to:
         for path in report.copy_summaries(args.results, args.copy_to):
@@ -232,9 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXPERIMENT_HELP,
         formatter_class=_Formatter,
     )
-    exp.add_argument(
-        "name", choices=[*experiments.EXPERIMENTS, "all"], metavar="NAME", help="fig7, fig8, fig9, fig15, fig13, variants or all"
-    )
+    exp.add_argument("name", choices=[*EXPERIMENT_TASKS, "all"], metavar="NAME", help=", ".join(EXPERIMENT_TASKS) + " or all")
     exp.add_argument("--runs", type=int, metavar="N", help="learners per point (default: the paper's counts)")
     exp.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
     exp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")

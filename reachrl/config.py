@@ -19,14 +19,14 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, TypeVar
 
 from ._defaults import DEFAULTS, OPTIONS
+from .catalogue import TaskName
 from .ds import ContactModel
 from .gmr import REG_COVAR
 from .nac import NACConfig
 
-TaskName = Literal["box", "chess"]
 T = TypeVar("T")
 
 

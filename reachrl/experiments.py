@@ -17,15 +17,26 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from . import plots, tasks
+from . import tasks
+from .catalogue import EXPERIMENT_TASKS
 from .config import Config, ExperimentConfig, TaskName, default_config
 from .nac import LearningResult, NACConfig, Task, learn_many
 from .results import read_json, write_json, write_npz
 from .scene import Box
+
+
+def _plots() -> ModuleType:
+    """The figures module, imported when the first figure is drawn:
+    matplotlib costs about half a second, which ``reachrl --help`` must not pay."""
+    from . import plots
+
+    return plots
+
 
 #: The six starts shown in the trajectory panels and histograms (1-based, as in the paper).
 SELECTED_STARTS = (1, 5, 9, 13, 17, 21)
@@ -168,7 +179,7 @@ def _stats(records: Sequence[Record], max_trials: int) -> dict[str, Any]:
 
 def _finish(out: Path, name: str, summary: dict[str, Any], arrays: dict[str, Any]) -> dict[str, Any]:
     summary = {"experiment": name, **summary}
-    plots.close_all()  # the figures are saved; an experiment opens dozens
+    _plots().close_all()  # the figures are saved; an experiment opens dozens
     write_npz(out / "data.npz", **arrays)
     write_json(out / "summary.json", summary)
     return summary
@@ -199,8 +210,8 @@ def fig7(s: Settings) -> dict:
     dist, conv, rl = recs[: e.runs], recs[e.runs : 2 * e.runs], recs[2 * e.runs :]
     plate = tasks.default_plate(s.config)
     unlearned = task.hand_path(task.rollout().positions)
-    plots.fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
-    plots.fig7(dist, conv, path=out / "fig7")
+    _plots().fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
+    _plots().fig7(dist, conv, path=out / "fig7")
     summary = {
         "distance_stop": _stats(dist, cfg_d.max_trials),
         "convergence_stop": _stats(conv, cfg_c.max_trials),
@@ -271,7 +282,7 @@ def fig8(s: Settings) -> dict:
             solved[p] = np.mean([bool(r["success"]) for r in chunk])
     side = np.array([p[0] for p in positions]).reshape(e.grid, e.grid)
     up = np.array([p[1] for p in positions]).reshape(e.grid, e.grid)
-    plots.fig8(side, up, mean.reshape(e.grid, e.grid), solved.reshape(e.grid, e.grid), path=out / "fig8")
+    _plots().fig8(side, up, mean.reshape(e.grid, e.grid), solved.reshape(e.grid, e.grid), path=out / "fig8")
     summary = {
         "positions": len(positions),
         "valid_positions": int(sum(valid)),
@@ -310,11 +321,11 @@ def box_sweep(s: Settings, mode: str) -> dict:
     per_start = [_stats(g, cfg.max_trials) for g in groups]
     sel = _selected(len(starts))
     key = "modulation_hand" if mode == "rl" else "ds_hand"
-    plots.sweep_statistics(groups, title=f"box task, {mode}: trials to a solution", path=s.out / name)
-    plots.trajectory_panels(
+    _plots().sweep_statistics(groups, title=f"box task, {mode}: trials to a solution", path=s.out / name)
+    _plots().trajectory_panels(
         task_list, groups, sel, key, title=f"box task, {mode}", path=s.out / ("fig10" if mode == "rl" else "fig15_paths")
     )
-    plots.histograms(groups, sel, cfg.max_trials, path=s.out / ("fig11" if mode == "rl" else "fig15_hist"))
+    _plots().histograms(groups, sel, cfg.max_trials, path=s.out / ("fig11" if mode == "rl" else "fig15_hist"))
     clears = [bool(not t.rollout().blocked.any()) for t in task_list]
     all_recs = [r for g in groups for r in g]
     summary = {
@@ -342,9 +353,9 @@ def chess_sweep(s: Settings) -> dict:
     t0 = time.perf_counter()
     groups, task_list = _sweep(s, "fig13", lambda st: tasks.chess_task(start=st, config=s.config), starts, e.chess_runs, cfg)
     sel = _selected(len(starts))
-    plots.sweep_statistics(groups, title="chess task, ds+rl: trials to a solution", path=s.out / "fig13")
-    plots.trajectory_panels(task_list, groups, sel, "ds_hand", title="chess task", path=s.out / "fig12")
-    plots.histograms(groups, sel, cfg.max_trials, path=s.out / "fig14")
+    _plots().sweep_statistics(groups, title="chess task, ds+rl: trials to a solution", path=s.out / "fig13")
+    _plots().trajectory_panels(task_list, groups, sel, "ds_hand", title="chess task", path=s.out / "fig12")
+    _plots().histograms(groups, sel, cfg.max_trials, path=s.out / "fig14")
     above = [[bool(r["success"]) and float(np.max(r["ds_hand"][:, 2])) > tasks.WALL_TOP for r in g] for g in groups]
     all_recs = [r for g in groups for r in g]
     summary = {
@@ -392,7 +403,7 @@ def variants(s: Settings) -> dict:
         jobs += [Job(f"variant{v}_{r:03d}", task, nac, v * 1000 + r) for r in range(e.runs)]
     recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, "variants")
     rows = {name: _stats(recs[i * e.runs : (i + 1) * e.runs], s.nac.max_trials) for i, name in enumerate(names)}
-    plots.variant_bars(rows, path=s.out / "variants")
+    _plots().variant_bars(rows, path=s.out / "variants")
     summary = {
         "variants": rows,
         "changes": {k: {"nac": a, "ds": b} for k, (a, b) in VARIANTS.items()},
@@ -407,13 +418,18 @@ def variants(s: Settings) -> dict:
     )
 
 
+_RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
+    "fig7": fig7,
+    "fig8": fig8,
+    "fig9": lambda s: box_sweep(s, "rl"),
+    "fig15": lambda s: box_sweep(s, "ds+rl"),
+    "fig13": chess_sweep,
+    "variants": variants,
+}
+
+#: Experiment name -> (its task, the function that runs it).
 EXPERIMENTS: dict[str, tuple[TaskName, Callable[[Settings], dict[str, Any]]]] = {
-    "fig7": ("box", fig7),
-    "fig8": ("box", fig8),
-    "fig9": ("box", lambda s: box_sweep(s, "rl")),
-    "fig15": ("box", lambda s: box_sweep(s, "ds+rl")),
-    "fig13": ("chess", chess_sweep),
-    "variants": ("box", variants),
+    name: (task, _RUNNERS[name]) for name, task in EXPERIMENT_TASKS.items()
 }
 
 

@@ -18,10 +18,11 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .catalogue import EXPERIMENT_TASKS
 from .results import read_json
 
 #: The experiments whose summaries the report reads, in report order.
-EXPERIMENTS = ("fig7", "fig8", "fig9", "fig15", "fig13", "variants")
+EXPERIMENTS = tuple(EXPERIMENT_TASKS)
 
 #: The paper's figures of merit (section 3), quoted for comparison.
 PAPER = {

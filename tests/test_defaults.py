@@ -85,3 +85,16 @@ def test_shipped_toml_files_hold_only_what_a_task_changes(task):
         for key, value in table.items():
             assert getattr(defaults, key) != value, f"[{section}] {key} = {value!r} repeats the default"
     assert default_config(task).task == task
+
+
+def test_the_package_exports_what_it_lists_and_loads_lazily():
+    import subprocess
+    import sys
+
+    assert sorted(reachrl.__all__) == sorted(reachrl._HOME)
+    for name in reachrl.__all__:
+        assert getattr(reachrl, name).__module__.startswith("reachrl")
+    # the command line's help loads none of the heavy libraries
+    code = "import sys, reachrl.cli; print(sorted(m for m in ('numpy', 'sklearn', 'matplotlib', 'scipy') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -19,7 +19,7 @@ use crate::options::{Choice, RewardKind};
 use crate::Error;
 
 pyo3::create_exception!(
-    _core,
+    reachrl._core,
     URDFError,
     PyValueError,
     "A robot description that cannot be read or used."
