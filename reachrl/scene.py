@@ -15,6 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from ._defaults import DEFAULTS
+
+#: The smallest size, radius or length of a shape, metres (the core's).
+MIN_SIZE: float = DEFAULTS["bounds"]["min_size"]
 
 Vec3 = tuple[float, float, float]
 BodySpec = tuple[str, str, list[float], Vec3, Vec3]
@@ -31,12 +35,14 @@ def _vec3(value: Sequence[float], name: str) -> Vec3:
 
 
 def _positive(value: float, name: str, zero_ok: bool = False) -> float:
+    """A size: finite and at least the core's smallest size (or 0 when ``zero_ok``)."""
     try:
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not (np.isfinite(v) and (v > 0 or (zero_ok and v == 0))):
-        raise ValueError(f"{name} must be {'non-negative' if zero_ok else 'positive'} and finite, got {value!r}")
+    if not (np.isfinite(v) and (v >= MIN_SIZE or (zero_ok and v == 0))):
+        least = f"0 or at least {MIN_SIZE:g} m" if zero_ok else f"positive (at least {MIN_SIZE:g} m)"
+        raise ValueError(f"{name} must be {least} and finite, got {value!r}")
     return v
 
 
@@ -152,6 +158,9 @@ class Scene:
                     raise ValueError(f"Scene {group} must be Box, Sphere, Cylinder or Capsule, got {type(item).__name__}")
             _set(self, **{group: items})
         _set(self, _core=_core.Scene([o._spec() for o in self.obstacles], [f._spec() for f in self.forbidden]))
+
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        return (Scene, (self.obstacles, self.forbidden))
 
     def with_obstacles(self, *extra: Shape) -> Scene:
         """A copy with more obstacles.

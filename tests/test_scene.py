@@ -26,7 +26,7 @@ def test_forbidden_volumes_contain_points_and_scenes_grow():
         (lambda: Sphere([0, 0, 0], "big", name="s"), "s: radius must be a number"),
         (lambda: Cylinder([0, 0, 0], 0.1, -1.0, name="c"), "c: length must be positive"),
         (lambda: Cylinder([0, 0, 0], np.nan, 1.0, name="c"), "c: radius"),
-        (lambda: Capsule([0, 0, 0], 0.1, -0.1, name="k"), "k: length must be non-negative"),
+        (lambda: Capsule([0, 0, 0], 0.1, -0.1, name="k"), "k: length must be 0 or at least"),
         (lambda: Scene(["not a shape"]), "Scene obstacles must be"),
     ],
 )

@@ -11,6 +11,7 @@ mod subset_memo;
 
 pub use arm::{Arm, ArmInScene, Touch};
 pub use scene::{Body, Scene};
+pub use shapes::MIN_SIZE;
 
 #[cfg(test)]
 mod tests {

@@ -17,6 +17,10 @@ use crate::kinematics::Primitive;
 /// on the segment (a polytope) converges in a few exact steps, where GJK on
 /// the round capsule iterates toward its curved surface: this is most of the
 /// cost of a collision query.
+/// The smallest size, radius or length a shape may have, metres: smaller
+/// positive numbers (down to denormals) would round to a zero half-size.
+pub const MIN_SIZE: f64 = 1e-9;
+
 pub(crate) enum ParryShape {
     Cuboid(Cuboid),
     Ball(Ball),
@@ -27,18 +31,18 @@ pub(crate) enum ParryShape {
 impl ParryShape {
     pub(crate) fn new(prim: &Primitive) -> Result<Self, Error> {
         let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
+            if v.is_finite() && v >= MIN_SIZE {
                 Ok(v)
             } else {
                 Err(invalid(format!(
-                    "{name} must be positive and finite, got {v}"
+                    "{name} must be at least {MIN_SIZE:e} m and finite, got {v}"
                 )))
             }
         };
         Ok(match prim {
             Primitive::Box { half_extents } => {
                 for v in half_extents.iter() {
-                    positive("box size", *v)?;
+                    positive("box size", 2.0 * v)?;
                 }
                 ParryShape::Cuboid(Cuboid::new(*half_extents))
             }

@@ -5,6 +5,7 @@ use std::collections::{HashMap, HashSet};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive};
+use crate::collision::MIN_SIZE;
 use crate::error::{invalid, Error};
 
 /// How a chain is cut out of a URDF tree.
@@ -37,12 +38,16 @@ fn pose(origin: &urdf_rs::Pose, what: &str) -> Result<Isometry3<f64>, Error> {
 
 /// A collision primitive's size: positive and finite (a capsule's length may be 0).
 fn size(v: f64, what: &str, zero_ok: bool) -> Result<f64, Error> {
-    if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) {
+    if v.is_finite() && (v >= MIN_SIZE || (zero_ok && v == 0.0)) {
         Ok(v)
     } else {
         Err(Error::Urdf(format!(
             "{what} must be {} and finite, got {v}",
-            if zero_ok { "non-negative" } else { "positive" }
+            if zero_ok {
+                format!("0 or at least {MIN_SIZE:e} m")
+            } else {
+                format!("at least {MIN_SIZE:e} m")
+            }
         )))
     }
 }
@@ -418,11 +423,11 @@ mod tests {
         );
         refused(
             &arm(ok.0, ok.1, r#"<capsule radius="0.01" length="-0.1"/>"#, ""),
-            "capsule length must be non-negative",
+            "capsule length must be 0 or at least",
         );
         refused(
             &arm(ok.0, ok.1, r#"<sphere radius="0"/>"#, ""),
-            "sphere radius must be positive",
+            "sphere radius must be at least",
         );
         refused(
             &arm(ok.0, ok.1, r#"<box size="0.1 nan 0.1"/>"#, ""),

@@ -113,6 +113,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 
     let bounds = PyDict::new(py);
     bounds.set_item("reward_weight", crate::nac::MAX_WEIGHT)?;
+    bounds.set_item("min_size", crate::collision::MIN_SIZE)?;
     out.set_item("bounds", bounds)?;
     Ok(out)
 }
