@@ -152,6 +152,11 @@ def _experiment(args: argparse.Namespace) -> int:
                 f"{', '.join(others)} run on their task's shipped settings",
                 file=sys.stderr,
             )
+    executor = None
+    if args.dask:
+        from .distributed import connect
+
+        executor = connect(args.dask)
     t0 = time.perf_counter()
     try:
         summary = experiments.run(
@@ -163,12 +168,16 @@ def _experiment(args: argparse.Namespace) -> int:
             runs=args.runs,
             quick=args.quick,
             progress=not args.no_progress,
+            executor=executor,
         )
     except Interrupted as exc:
         print(
             f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
         )
         return 130
+    finally:
+        if executor is not None:
+            executor.close()
     print(_describe(args.name, summary))
     print(f"  {time.perf_counter() - t0:.1f} s; results in {out}")
     return 0
@@ -260,6 +269,12 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--config", metavar="FILE.toml", help="settings over the task's defaults")
     exp.add_argument("--quick", action="store_true", help="few runs, starts and trials: a quick look in seconds")
     exp.add_argument("--no-progress", action="store_true", help="no progress bars")
+    exp.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run the learners on a Dask cluster: a scheduler's tcp://host:port, or local:N for N worker processes "
+        "here (needs pip install 'reachrl[dask]'; see docs/distributed.md)",
+    )
     exp.set_defaults(func=_experiment)
 
     rep = sub.add_parser(
@@ -291,7 +306,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--seed must be non-negative, got {args.seed}")
     try:
         return int(args.func(args))
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, ImportError, OSError) as exc:  # missing files, Dask missing or unreachable
         print(f"reachrl: error: {exc}", file=sys.stderr)
         return 2
     except ValueError as exc:  # ConfigError included

@@ -139,6 +139,10 @@ class DynamicalSystem:
         self._times = np.arange(self._core.n_samples, dtype=np.float64) * self.dt
         self._times.flags.writeable = False
 
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        # The core object stays in this process; another one rebuilds it.
+        return (DynamicalSystem, (self.alpha, self.beta, self.dt, self.duration, self.joint_limits, self.contact))
+
     @property
     def dof(self) -> int:
         """Number of joints ``s``."""

@@ -85,27 +85,22 @@ class RunStore:
             return {k: z[k] for k in z.files}
 
 
-def run_jobs(
-    store: RunStore,
-    jobs: Sequence[Job],
-    seed: int,
-    threads: int | None,
-    progress: bool,
-    description: str,
-) -> list[Record]:
-    """Run the jobs whose results are not stored yet, saving each as it
-    finishes; return every job's stored result in order."""
+def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str) -> list[Record]:
+    """Run the jobs whose results are not stored yet (here, or on the Dask
+    cluster of ``s.executor``), saving each as it finishes; return every
+    job's stored result in order."""
     pending = [j for j in jobs if not store.has(j.key)]
     if pending:
         learn_many(
             [j.task for j in pending],
             [j.config for j in pending],
-            seed=seed,
+            seed=s.seed,
             learners=[j.learner for j in pending],
-            threads=threads,
-            progress=progress,
+            threads=s.threads,
+            progress=s.progress,
             description=description,
             on_result=lambda i, r: store.save(pending[i].key, r),
+            executor=s.executor,
         )
     return [store.load(j.key) for j in jobs]
 
@@ -123,6 +118,8 @@ class Settings:
     progress: bool = True
     #: The settings marker the store writes with the first result (see :class:`RunStore`).
     marker: tuple[Path, dict[str, Any]] | None = None
+    #: A ``dask.distributed.Client`` to run the learners on, or None for this machine.
+    executor: Any = None
 
     def store(self) -> RunStore:
         """The store of this experiment's learners, under ``out/runs``."""
@@ -206,7 +203,7 @@ def fig7(s: Settings) -> dict:
     jobs += [Job(f"convergence_{r:03d}", task, cfg_c, 1000 + r) for r in range(e.runs)]
     jobs += [Job(f"rl_{r:03d}", task, cfg_rl, 2000 + r) for r in range(e.runs)]
     t0 = time.perf_counter()
-    recs = run_jobs(store, jobs, s.seed, s.threads, s.progress, "fig7")
+    recs = run_jobs(s, store, jobs, "fig7")
     dist, conv, rl = recs[: e.runs], recs[e.runs : 2 * e.runs], recs[2 * e.runs :]
     plate = tasks.default_plate(s.config)
     unlearned = task.hand_path(task.rollout().positions)
@@ -271,7 +268,7 @@ def fig8(s: Settings) -> dict:
         valid.append(True)
         jobs += [Job(f"pos{p:03d}_{r:03d}", task, s.nac, p * 1000 + r) for r in range(e.grid_runs)]
     t0 = time.perf_counter()
-    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, "fig8")
+    recs = run_jobs(s, s.store(), jobs, "fig8")
     mean = np.full(len(positions), np.nan)
     solved = np.full(len(positions), np.nan)
     it = iter(recs)
@@ -301,7 +298,7 @@ def _sweep(
 ) -> tuple[list[list[Record]], list[Task]]:
     task_list = [make_task(st) for st in starts]
     jobs = [Job(f"start{i + 1:02d}_{r:03d}", t, cfg, i * 1000 + r) for i, t in enumerate(task_list) for r in range(runs)]
-    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, name)
+    recs = run_jobs(s, s.store(), jobs, name)
     return [recs[i * runs : (i + 1) * runs] for i in range(len(starts))], task_list
 
 
@@ -401,7 +398,7 @@ def variants(s: Settings) -> dict:
         nac = s.nac.replace(**nac_changes)
         names.append(name)
         jobs += [Job(f"variant{v}_{r:03d}", task, nac, v * 1000 + r) for r in range(e.runs)]
-    recs = run_jobs(s.store(), jobs, s.seed, s.threads, s.progress, "variants")
+    recs = run_jobs(s, s.store(), jobs, "variants")
     rows = {name: _stats(recs[i * e.runs : (i + 1) * e.runs], s.nac.max_trials) for i, name in enumerate(names)}
     _plots().variant_bars(rows, path=s.out / "variants")
     summary = {

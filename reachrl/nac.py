@@ -147,6 +147,9 @@ class NACConfig:
             raise ValueError(f"NACConfig.{exc}") from None
         object.__setattr__(self, "_native", core)
 
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        return (NACConfig, tuple(getattr(self, f.name) for f in fields(self)))
+
     def replace(self, **changes: Any) -> NACConfig:
         """A copy with some fields changed (validated)."""
         return replace(self, **changes)
@@ -243,6 +246,10 @@ class Task:
                 "(build it with gmr.modulation_basis(ds.times))"
             )
         object.__setattr__(self, "_natives", {})
+
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        fields_ = (self.basis, self.start, self.goal, self.ds, self.robot, self.scene, self.reward, self.name)
+        return (Task, fields_)
 
     def _core(self, config: NACConfig) -> _core.Task:
         """The core's task for ``config``'s reward weights (built once per weights)."""
@@ -575,6 +582,8 @@ def learn_many(
     progress: bool = True,
     description: str = "learners",
     on_result: Callable[[int, LearningResult], None] | None = None,
+    executor: Any = None,
+    chunk_size: int | None = None,
 ) -> list[LearningResult]:
     """Run many independent learners in parallel (rayon, GIL released).
 
@@ -596,6 +605,14 @@ def learn_many(
     stops the batch and raises :class:`Interrupted` carrying the finished
     learners' results.
 
+    ``executor``, a ``dask.distributed.Client``, runs the learners on its
+    cluster instead, in chunks of ``chunk_size`` learners (default: about
+    four chunks a worker), each chunk in one worker's process on the Rust
+    core with ``threads`` threads (default: the worker machine's cores shared
+    by its workers). The results are those of a local run bit for bit; a
+    worker that dies has its chunk re-run elsewhere (see
+    ``docs/distributed.md``).
+
     Returns
     -------
     list of LearningResult
@@ -608,6 +625,22 @@ def learn_many(
     n = len(task_list)
     if n == 0:
         return []
+    if executor is not None:
+        from . import distributed
+
+        found = distributed.run(
+            executor,
+            task_list,
+            cfg_list,
+            seed_list,
+            ids,
+            chunk_size=chunk_size,
+            threads=threads,
+            progress=progress,
+            description=description,
+            on_result=on_result,
+        )
+        return [r for r in found if r is not None]
     run = _core.BatchRun(
         [t._core(c) for t, c in zip(task_list, cfg_list)],
         [c._core() for c in cfg_list],

@@ -42,8 +42,13 @@ class Robot:
     is plural or that take ``qs`` accept ``(M, dof)`` batches.
     """
 
-    def __init__(self, core: _core.Robot) -> None:
+    def __init__(self, core: _core.Robot, spec: tuple[str, str | None, str | None, tuple[float, float, float], bool]) -> None:
         self._core = core
+        # What built it: a robot travels to another process as its URDF text.
+        self._spec = spec
+
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        return (Robot.from_urdf_string, self._spec)
 
     @classmethod
     def from_urdf(
@@ -80,7 +85,8 @@ class Robot:
         """Like :meth:`from_urdf`, from URDF text."""
         off = as_array(tip_offset, "tip_offset", (3,))
         offset = (float(off[0]), float(off[1]), float(off[2]))
-        return cls(_core.Robot.from_urdf_string(text, base_link, tip_link, offset, bool(ignore_meshes)))
+        spec = (text, base_link, tip_link, offset, bool(ignore_meshes))
+        return cls(_core.Robot.from_urdf_string(*spec), spec)
 
     @classmethod
     def hoap3(cls) -> Robot:

@@ -1,0 +1,106 @@
+"""Learners on a Dask cluster: a local cluster of worker processes on
+loopback gives the local run's results bit for bit, a worker killed mid-sweep
+changes nothing, and an unreachable scheduler is a clear error."""
+
+import json
+import os
+import pickle
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from reachrl import NACConfig, learn, learn_many
+from reachrl.cli import main
+from reachrl.distributed import chunks, connect
+
+distributed = pytest.importorskip("distributed")  # a declared test dependency; skipped only without the extra
+
+CFG = NACConfig(mode="rl", max_trials=300)
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = connect("local:2")
+    yield c
+    c.close()
+    c.cluster.close()
+
+
+def same(a, b):
+    assert (a.trials, a.updates, a.success) == (b.trials, b.updates, b.success)
+    np.testing.assert_array_equal(a.rewards, b.rewards)
+    np.testing.assert_array_equal(a.means, b.means)
+    np.testing.assert_array_equal(a.ds_trajectory.positions, b.ds_trajectory.positions)
+
+
+def test_tasks_and_configs_travel_to_another_process_unchanged(blocked_reach):
+    task, cfg = pickle.loads(pickle.dumps((blocked_reach, CFG)))
+    assert cfg == CFG
+    same(learn(task, cfg, seed=4, learner=2), learn(blocked_reach, CFG, seed=4, learner=2))
+
+
+def test_chunks_cover_every_learner_once():
+    for n, workers, size in [(10, 2, None), (7, 3, 2), (1, 4, None)]:
+        got = [i for r in chunks(n, workers, size) for i in r]
+        assert got == list(range(n))
+    with pytest.raises(ValueError, match="chunk_size"):
+        chunks(5, 1, 0)
+
+
+def test_a_local_cluster_gives_the_local_results_bit_for_bit(client, blocked_reach):
+    local = learn_many(blocked_reach, CFG, runs=10, seed=3, progress=False)
+    seen = []
+    remote = learn_many(
+        blocked_reach, CFG, runs=10, seed=3, progress=False, executor=client, chunk_size=3, on_result=lambda i, r: seen.append(i)
+    )
+    assert sorted(seen) == list(range(10))
+    for a, b in zip(local, remote, strict=True):
+        same(a, b)
+
+
+def test_a_worker_killed_mid_sweep_changes_nothing(blocked_reach):
+    c = connect("local:2")
+    try:
+        cfg = CFG.replace(max_trials=600)
+        pids = list(c.run(os.getpid).values())
+        killed = []
+
+        def kill_one(i, result):
+            if not killed:  # the other worker is still inside its chunk
+                killed.append(pids[0])
+                os.kill(pids[0], signal.SIGKILL)
+
+        remote = learn_many(blocked_reach, cfg, runs=16, seed=5, progress=False, executor=c, chunk_size=2, on_result=kill_one)
+        assert killed
+        local = learn_many(blocked_reach, cfg, runs=16, seed=5, progress=False)
+        assert len(remote) == 16
+        for a, b in zip(local, remote, strict=True):
+            same(a, b)
+    finally:
+        c.close()
+        c.cluster.close()
+
+
+def test_an_unreachable_scheduler_is_a_clear_error(capsys):
+    t0 = time.perf_counter()
+    with pytest.raises(OSError, match="no Dask scheduler answered at 'tcp://127.0.0.1:9'"):
+        connect("tcp://127.0.0.1:9", timeout=2)
+    assert time.perf_counter() - t0 < 30  # not a hang
+    assert main(["experiment", "fig7", "--quick", "--dask", "tcp://127.0.0.1:9", "--out", "/nonexistent/x"]) == 2
+    assert "no Dask scheduler" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="local:N"):
+        connect("local:none")
+
+
+def test_an_experiment_on_a_cluster_is_stored_as_a_local_one(tmp_path):
+    args = ["experiment", "fig15", "--quick", "--runs", "1", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "local")]) == 0
+    assert main([*args, "--out", str(tmp_path / "dask"), "--dask", "local:2"]) == 0
+    a = json.loads((tmp_path / "local" / "summary.json").read_text())
+    b = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    assert [p["mean_trials"] for p in a["per_start"]] == [p["mean_trials"] for p in b["per_start"]]
+    assert sorted(p.name for p in (tmp_path / "dask" / "runs").iterdir()) == sorted(
+        p.name for p in (tmp_path / "local" / "runs").iterdir()
+    )
