@@ -75,10 +75,12 @@ class Robot:
     @staticmethod
     def from_urdf_string(
         text: str,
-        base_link: str | None = None,
-        tip_link: str | None = None,
-        tip_offset: tuple[float, float, float] = ...,
-        ignore_meshes: bool = False,
+        base_link: str | None,
+        tip_link: str | None,
+        tip_offset: tuple[float, float, float],
+        ignore_meshes: bool,
+        base_dir: str | None,
+        package_dirs: list[str],
     ) -> Robot: ...
     @staticmethod
     def hoap3_urdf() -> str: ...

@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,7 +43,7 @@ class Robot:
     is plural or that take ``qs`` accept ``(M, dof)`` batches.
     """
 
-    def __init__(self, core: _core.Robot, spec: tuple[str, str | None, str | None, tuple[float, float, float], bool]) -> None:
+    def __init__(self, core: _core.Robot, spec: tuple[Any, ...]) -> None:
         self._core = core
         # What built it: a robot travels to another process as its URDF text.
         self._spec = spec
@@ -58,20 +59,37 @@ class Robot:
         tip_link: str | None = None,
         tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
         ignore_meshes: bool = False,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
     ) -> Robot:
         """Load the chain from ``base_link`` (default: the root) to ``tip_link``
         (default: the one leaf of the tree) of a URDF file.
 
         The hand point is the tip link's origin plus ``tip_offset`` (in the tip
-        frame). Links with mesh collision geometry raise :class:`URDFError`
-        unless ``ignore_meshes`` is set; then they are not collision-tested
-        and are listed in :attr:`ignored_mesh_links`.
+        frame). Mesh collision geometry (STL, OBJ, COLLADA) is read and
+        collision-tested as each mesh's convex hull: relative file names from
+        the URDF's folder, ``package://NAME/...`` from a folder ``NAME`` inside
+        one of ``package_dirs`` (as ROS tools and pinocchio resolve them). With
+        ``ignore_meshes`` such links are not collision-tested and are listed in
+        :attr:`ignored_mesh_links`.
+
+        Returns
+        -------
+        Robot
+
+        Raises
+        ------
+        FileNotFoundError
+            When the URDF file cannot be read.
+        URDFError
+            For a description that cannot be used, with the element named
+            (including a missing or malformed mesh file).
         """
         try:
             text = open(path, encoding="utf-8").read()
         except OSError as exc:
             raise FileNotFoundError(f"cannot read URDF {os.fspath(path)!r}: {exc.strerror}") from None
-        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes)
+        folder = os.path.dirname(os.path.abspath(path))
+        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs)
 
     @classmethod
     def from_urdf_string(
@@ -81,11 +99,21 @@ class Robot:
         tip_link: str | None = None,
         tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
         ignore_meshes: bool = False,
+        base_dir: str | os.PathLike[str] | None = None,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
     ) -> Robot:
-        """Like :meth:`from_urdf`, from URDF text."""
+        """Like :meth:`from_urdf`, from URDF text; relative mesh names are read
+        from ``base_dir``.
+
+        Returns
+        -------
+        Robot
+        """
         off = as_array(tip_offset, "tip_offset", (3,))
         offset = (float(off[0]), float(off[1]), float(off[2]))
-        spec = (text, base_link, tip_link, offset, bool(ignore_meshes))
+        folder = None if base_dir is None else os.fspath(base_dir)
+        dirs = [os.fspath(d) for d in package_dirs]
+        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs)
         return cls(_core.Robot.from_urdf_string(*spec), spec)
 
     @classmethod

@@ -153,7 +153,7 @@ def test_bad_robot_inputs_raise_clear_errors(tmp_path):
     mesh = MIXED_JOINTS.replace(
         '<link name="l2"/>', '<link name="l2"><collision><geometry><mesh filename="x.stl"/></geometry></collision></link>'
     )
-    with pytest.raises(URDFError, match='link "l2" has mesh collision geometry'):
+    with pytest.raises(URDFError, match=r'link "l2": mesh file x\.stl .*does not exist'):
         Robot.from_urdf_string(mesh)
     assert Robot.from_urdf_string(mesh, ignore_meshes=True).ignored_mesh_links == ["l2"]
     with pytest.raises(FileNotFoundError, match="cannot read URDF"):

@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::{self, PointQuery};
-use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape};
+use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape};
 
 use super::segment_box::segment_box_sq_distance;
 use crate::error::{invalid, Error};
@@ -26,6 +26,8 @@ pub(crate) enum ParryShape {
     Ball(Ball),
     Capsule(Segment, f64),
     Cylinder(Cylinder),
+    /// A mesh's convex hull; GJK handles it like any convex polytope.
+    Hull(ConvexPolyhedron),
 }
 
 impl ParryShape {
@@ -61,6 +63,14 @@ impl ParryShape {
                 0.5 * positive("cylinder length", *length)?,
                 positive("cylinder radius", *radius)?,
             )),
+            Primitive::ConvexHull { points } => {
+                ParryShape::Hull(ConvexPolyhedron::from_convex_hull(points).ok_or_else(|| {
+                    invalid(format!(
+                        "the convex hull of {} mesh vertices is degenerate (flat or a line)",
+                        points.len()
+                    ))
+                })?)
+            }
         })
     }
 
@@ -81,6 +91,7 @@ impl ParryShape {
             ParryShape::Ball(s) => s,
             ParryShape::Capsule(s, _) => s,
             ParryShape::Cylinder(s) => s,
+            ParryShape::Hull(s) => s,
         }
     }
 

@@ -67,6 +67,10 @@ pub enum Primitive {
         radius: f64,
         length: f64,
     },
+    /// The convex hull of a mesh's vertices (already scaled).
+    ConvexHull {
+        points: Vec<nalgebra::Point3<f64>>,
+    },
 }
 
 /// A link of the chain with its collision primitives.

@@ -8,6 +8,7 @@
 
 mod chain;
 mod ik;
+mod mesh;
 mod urdf;
 
 pub use chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive};

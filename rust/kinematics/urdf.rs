@@ -1,10 +1,12 @@
 //! Building a [`Chain`] from a URDF robot description (read by urdf-rs).
 
 use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive};
+use super::mesh;
 use crate::collision::MIN_SIZE;
 use crate::error::{invalid, Error};
 
@@ -17,8 +19,12 @@ pub struct ChainSpec {
     pub tip_link: Option<String>,
     /// The hand point in the tip link's frame.
     pub tip_offset: [f64; 3],
-    /// Skip mesh collision geometry instead of refusing it.
+    /// Skip mesh collision geometry (and list the links) instead of loading it.
     pub ignore_meshes: bool,
+    /// The folder relative mesh names are read from (the URDF file's).
+    pub base_dir: Option<PathBuf>,
+    /// Folders that hold the packages `package://` mesh names point into.
+    pub package_dirs: Vec<PathBuf>,
 }
 
 /// A URDF `origin`: translation `xyz`, then roll-pitch-yaw `rpy`; `what`
@@ -239,7 +245,7 @@ fn chain_joint(
 fn chain_link(
     link: &urdf_rs::Link,
     last_q_index: Option<usize>,
-    ignore_meshes: bool,
+    spec: &ChainSpec,
     ignored: &mut Vec<String>,
 ) -> Result<ChainLink, Error> {
     let mut collisions = Vec::new();
@@ -265,17 +271,22 @@ fn chain_link(
                 radius: size(*radius, &what("capsule radius"), false)?,
                 length: size(*length, &what("capsule length"), true)?,
             },
-            urdf_rs::Geometry::Mesh { filename, .. } => {
-                if ignore_meshes {
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                if spec.ignore_meshes {
                     if !ignored.contains(&link.name) {
                         ignored.push(link.name.clone());
                     }
                     continue;
                 }
-                return Err(Error::Urdf(format!(
-                    "link {:?} has mesh collision geometry ({filename}); only box, sphere, cylinder and capsule are tested (pass ignore_meshes to skip such links)",
-                    link.name
-                )));
+                let scale = scale.map_or([1.0; 3], |s| s.0);
+                for v in scale {
+                    size(v.abs(), &what("mesh scale"), false)?;
+                }
+                let path = mesh::resolve(filename, spec.base_dir.as_deref(), &spec.package_dirs)
+                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
+                let points = mesh::vertices(&path, scale)
+                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
+                Primitive::ConvexHull { points }
             }
         };
         let placement = pose(
@@ -303,7 +314,14 @@ impl Chain {
     pub fn from_urdf_file(path: &str, spec: &ChainSpec) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::Urdf(format!("cannot read URDF file {path:?}: {e}")))?;
-        Self::from_urdf_str(&text, spec)
+        let spec = ChainSpec {
+            base_dir: spec
+                .base_dir
+                .clone()
+                .or_else(|| Path::new(path).parent().map(Path::to_path_buf)),
+            ..spec.clone()
+        };
+        Self::from_urdf_str(&text, &spec)
     }
 
     fn from_robot(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Self, Error> {
@@ -315,7 +333,7 @@ impl Chain {
         let mut links = vec![chain_link(
             tree.links[base.as_str()],
             None,
-            spec.ignore_meshes,
+            spec,
             &mut ignored,
         )?];
         let mut joints = Vec::new();
@@ -332,7 +350,7 @@ impl Chain {
             links.push(chain_link(
                 tree.links[j.child.link.as_str()],
                 last_q_index,
-                spec.ignore_meshes,
+                spec,
                 &mut ignored,
             )?);
         }

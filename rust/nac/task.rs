@@ -106,6 +106,18 @@ impl Task {
             )));
         }
         if let Some(arm) = &self.arm {
+            if self.scene.n_obstacles() > 0 && arm.collision_links().is_empty() {
+                let ignored = &arm.chain.ignored_mesh_links;
+                return Err(invalid(format!(
+                    "the scene has obstacles but robot {:?} has no collision geometry{}, so nothing would block it",
+                    arm.chain.name,
+                    if ignored.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (mesh links ignored: {})", ignored.join(", "))
+                    }
+                )));
+            }
             if arm.dof() != s {
                 return Err(invalid(format!(
                     "robot has {} joints but the dynamical system {s}",

@@ -1,5 +1,6 @@
 //! Bindings of the robot (URDF kinematics, collision) and the scene.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Vector3};
@@ -43,25 +44,6 @@ pub(crate) struct PyRobot {
 }
 
 impl PyRobot {
-    fn build(
-        text: &str,
-        base_link: Option<String>,
-        tip_link: Option<String>,
-        tip_offset: [f64; 3],
-        ignore_meshes: bool,
-    ) -> PyResult<Self> {
-        let spec = ChainSpec {
-            base_link,
-            tip_link,
-            tip_offset,
-            ignore_meshes,
-        };
-        let chain = Chain::from_urdf_str(text, &spec).map_err(to_py)?;
-        Ok(Self {
-            arm: Arc::new(Arm::new(chain).map_err(to_py)?),
-        })
-    }
-
     /// `query` applied to each row of an (M, dof) array.
     fn per_config<'py, T: numpy::Element>(
         &self,
@@ -84,15 +66,30 @@ impl PyRobot {
 #[pymethods]
 impl PyRobot {
     #[staticmethod]
-    #[pyo3(signature = (text, base_link = None, tip_link = None, tip_offset = [0.0, 0.0, 0.0], ignore_meshes = false))]
+    #[pyo3(signature = (text, base_link, tip_link, tip_offset, ignore_meshes, base_dir, package_dirs))]
+    // The arguments are the Python call's.
+    #[allow(clippy::too_many_arguments)]
     fn from_urdf_string(
         text: &str,
         base_link: Option<String>,
         tip_link: Option<String>,
         tip_offset: [f64; 3],
         ignore_meshes: bool,
+        base_dir: Option<PathBuf>,
+        package_dirs: Vec<PathBuf>,
     ) -> PyResult<Self> {
-        Self::build(text, base_link, tip_link, tip_offset, ignore_meshes)
+        let spec = ChainSpec {
+            base_link,
+            tip_link,
+            tip_offset,
+            ignore_meshes,
+            base_dir,
+            package_dirs,
+        };
+        let chain = Chain::from_urdf_str(text, &spec).map_err(to_py)?;
+        Ok(Self {
+            arm: Arc::new(Arm::new(chain).map_err(to_py)?),
+        })
     }
 
     #[staticmethod]

@@ -1,0 +1,168 @@
+"""Mesh collision geometry: URDFs as third parties ship them (pybullet_data's
+KUKA iiwa and Franka Panda, example-robot-data's UR5) load as they are, and
+their links are collision-tested as pybullet tests them (convex hulls of the
+meshes); a hull's distances match an exact reference; bad meshes are refused
+with the file named."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+import pytest
+
+import reachrl
+from reachrl import Box, NACConfig, Robot, Scene, Sphere, URDFError
+
+DATA = Path(pybullet_data.getDataPath())
+
+
+def example_robot_data() -> Path:
+    import cmeel
+
+    return Path(cmeel.__file__).parent.parent / "cmeel.prefix" / "share"
+
+
+UR5 = "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
+ROBOTS = [
+    ("kuka_iiwa/model.urdf", {}),
+    ("franka_panda/panda.urdf", {"tip_link": "panda_hand"}),
+    (UR5, {"tip_link": "ee_link"}),
+]
+
+
+def load(urdf, kw):
+    if urdf == UR5:
+        share = example_robot_data()
+        return Robot.from_urdf(share / urdf, package_dirs=[share], **kw), share / urdf, share
+    return Robot.from_urdf(DATA / urdf, **kw), DATA / urdf, DATA
+
+
+@pytest.mark.parametrize("urdf,kw", ROBOTS, ids=[u.split("/")[-1] for u, _ in ROBOTS])
+def test_mesh_links_collide_as_pybullet_says(urdf, kw):
+    robot, path, search = load(urdf, kw)
+    assert robot.ignored_mesh_links == [] and len(robot.collision_links) >= 6
+    cid = pb.connect(pb.DIRECT)
+    try:
+        pb.setAdditionalSearchPath(str(search), physicsClientId=cid)
+        body = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
+        infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(pb.getNumJoints(body, physicsClientId=cid))]
+        link_index = {i[12].decode(): i[0] for i in infos}
+        joint_index = {i[1].decode(): i[0] for i in infos}
+        links = [link_index[name] for name in robot.collision_links]
+        rng = np.random.default_rng(1)
+        lim = np.clip(robot.joint_limits, -np.pi, np.pi)
+        checked = 0
+        for _ in range(300):
+            q = rng.uniform(lim[:, 0], lim[:, 1])
+            for name, v in zip(robot.joint_names, q, strict=True):
+                pb.resetJointState(body, joint_index[name], v, physicsClientId=cid)
+            centre, half, rpy = (
+                rng.uniform([-0.6, -0.6, -0.1], [0.6, 0.6, 1.0]),
+                rng.uniform(0.02, 0.15, 3),
+                rng.uniform(-1, 1, 3),
+            )
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=cid)
+            quat = pb.getQuaternionFromEuler(rpy.tolist())
+            box = pb.createMultiBody(0, shape, basePosition=centre.tolist(), baseOrientation=quat, physicsClientId=cid)
+            near = [p[8] for link in links for p in pb.getClosestPoints(body, box, 2.0, linkIndexA=link, physicsClientId=cid)]
+            pb.removeBody(box, physicsClientId=cid)
+            theirs = min(near, default=2.0)
+            if abs(theirs) <= 0.005:  # too close to contact to call
+                continue
+            checked += 1
+            scene = Scene([Box(centre, 2 * half, rpy)])
+            assert robot.in_collision(q, scene) == (theirs < 0), (q, centre, theirs)
+            if theirs > 0:  # pybullet's convex shapes carry a 1 mm margin
+                assert robot.distance(q, scene) == pytest.approx(theirs, abs=1.5e-3)
+        assert checked > 200
+    finally:
+        pb.disconnect(cid)
+
+
+CUBE_OBJ = "\n".join(
+    [f"v {x} {y} {z}" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    + ["f 1 2 4 3", "f 5 7 8 6", "f 1 5 6 2", "f 3 4 8 7", "f 1 3 7 5", "f 2 6 8 4"]
+)
+
+
+def cube_arm(mesh: str = "cube.obj", scale: str = "0.05 0.02 0.1") -> str:
+    return f"""<robot name="cube_arm"><link name="base"/>
+      <link name="cube"><collision><origin xyz="0.3 0 0"/>
+        <geometry><mesh filename="{mesh}" scale="{scale}"/></geometry></collision></link>
+      <joint name="j" type="revolute"><parent link="base"/><child link="cube"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>"""
+
+
+def test_a_hulls_distances_match_the_exact_box_distance(tmp_path):
+    (tmp_path / "cube.obj").write_text(CUBE_OBJ)
+    robot = Robot.from_urdf_string(cube_arm(), base_dir=tmp_path)
+    half = np.array([0.05, 0.02, 0.1])
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        q = rng.uniform(-3, 3, size=1)
+        c, s = np.cos(q[0]), np.sin(q[0])
+        centre = np.array([0.3 * c, 0.3 * s, 0.0])
+        p = centre + rng.normal(scale=0.2, size=3)
+        r = 0.01
+        local = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]]) @ (p - centre)  # the point in the cube's frame
+        exact = max(0.0, np.linalg.norm(np.maximum(np.abs(local) - half, 0.0)) - r)
+        got = robot.distance(q, Scene([Sphere(p, r)]))
+        assert got == pytest.approx(exact, abs=1e-9)
+
+
+def test_bad_meshes_are_refused_with_the_file_named(tmp_path):
+    with pytest.raises(URDFError, match=r'link "cube": mesh file .*cube\.obj .* does not exist'):
+        Robot.from_urdf_string(cube_arm(), base_dir=tmp_path)
+    (tmp_path / "bad.stl").write_bytes(b"solid x\n facet normal 0 0 1\n garbage\n")
+    with pytest.raises(URDFError, match=r"bad\.stl"):
+        Robot.from_urdf_string(cube_arm("bad.stl"), base_dir=tmp_path)
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(URDFError, match=r"tri\.obj has 3 vertices; a collision hull needs at least 4"):
+        Robot.from_urdf_string(cube_arm("tri.obj"), base_dir=tmp_path)
+    with pytest.raises(URDFError, match='package "nowhere" not found'):
+        Robot.from_urdf_string(cube_arm("package://nowhere/cube.obj"), package_dirs=[tmp_path])
+    (tmp_path / "cube.obj").write_text(CUBE_OBJ)
+    with pytest.raises(URDFError, match="mesh scale"):
+        Robot.from_urdf_string(cube_arm(scale="0 1 1"), base_dir=tmp_path)
+    # package:// names resolve inside package_dirs
+    pkg = tmp_path / "my_robot" / "meshes"
+    pkg.mkdir(parents=True)
+    (pkg / "cube.obj").write_text(CUBE_OBJ)
+    robot = Robot.from_urdf_string(cube_arm("package://my_robot/meshes/cube.obj"), package_dirs=[tmp_path])
+    assert robot.collision_links == ["cube"]
+
+
+def test_obstacles_with_no_collision_geometry_are_refused():
+    iiwa = Robot.from_urdf(DATA / "kuka_iiwa/model.urdf", ignore_meshes=True)
+    assert iiwa.collision_links == [] and "lbr_iiwa_link_1" in iiwa.ignored_mesh_links
+    ds = reachrl.DynamicalSystem(robot=iiwa)
+    n = ds.n_samples
+    # one component, no modulation: the refusal comes before any learning
+    basis = reachrl.ModulationBasis(
+        ds.times,
+        np.ones((n, 1)),
+        np.zeros((n, 1, 7)),
+        np.tile(np.eye(7) * 0.01, (n, 1, 1)),
+        np.zeros((1, 7)),
+        np.eye(7)[None] * 0.01,
+    )
+    wall = Scene([Box([0.5, 0.0, 0.5], [0.1, 0.1, 0.1])])
+    task = reachrl.Task(basis, np.zeros(7), np.full(7, 0.1), ds, iiwa, wall)
+    with pytest.raises(ValueError, match="no collision geometry .*mesh links ignored: lbr_iiwa_link"):
+        reachrl.learn(task, NACConfig(max_trials=5))
+    # without obstacles the same robot learns (nothing to collide with)
+    assert reachrl.learn(reachrl.Task(basis, np.zeros(7), np.zeros(7), ds, iiwa, Scene()), NACConfig(max_trials=5)).trials >= 1
+
+
+def test_mesh_robots_travel_to_other_processes(tmp_path):
+    import pickle
+
+    (tmp_path / "cube.obj").write_text(CUBE_OBJ)
+    (tmp_path / "arm.urdf").write_text(cube_arm())
+    robot = Robot.from_urdf(tmp_path / "arm.urdf")
+    back = pickle.loads(pickle.dumps(robot))
+    scene = Scene([Sphere([0.3, 0.0, 0.2], 0.05)])
+    assert back.distance([0.0], scene) == robot.distance([0.0], scene)
+    assert os.path.isfile(tmp_path / "cube.obj")
