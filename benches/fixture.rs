@@ -184,6 +184,7 @@ pub fn box_task(f: &Fixture) -> Task {
         start: f.start.clone(),
         goal: f.goal.clone(),
         reward: Reward::default_for(RewardKind::Reach),
+        contact_weight: 0.0,
     }
 }
 

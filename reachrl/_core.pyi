@@ -158,6 +158,8 @@ class NacConfig:
         gamma_d: float,
         h_r: int,
         epsilon_r: float,
+        hand_tolerance: float | None,
+        clearance: float | None,
     ) -> NacConfig: ...
 
 @final
@@ -176,6 +178,7 @@ class Task:
         goal: list[float],
         reward: _RewardKind,
         weights: tuple[float, float, float] | list[float],
+        contact_weight: float,
     ) -> Task: ...
     def probe_trial(self, config: NacConfig, normals: _F64) -> tuple[_F64, float, list[_F64]]: ...
 
@@ -211,6 +214,10 @@ class LearningResult:
     def ds_hand(self) -> _F64 | None: ...
     @property
     def modulation_hand(self) -> _F64 | None: ...
+    @property
+    def ds_clearance(self) -> float: ...
+    @property
+    def modulation_clearance(self) -> float: ...
     @property
     def ds_distance(self) -> float: ...
     @property

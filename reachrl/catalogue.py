@@ -17,4 +17,5 @@ EXPERIMENT_TASKS: dict[str, TaskName] = {
     "fig15": "box",
     "fig13": "chess",
     "variants": "box",
+    "clearance": "box",
 }

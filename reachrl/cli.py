@@ -39,6 +39,9 @@ experiments (the paper's section 3, synthetic demonstrations):
   fig13     chess task, 23 starts x 11 runs: Figs 12, 13, 14
   variants  the paper's literal rules (per-step noise, plain step, freezing
             contact), each alone on the box task beside the defaults
+  clearance beyond the paper: the box task when success also forbids
+            sliding along the plate (5 mm clearance, with and without a
+            contact term in the reward), 12 runs each
   all       all of the above, each under OUT/<name>"""
 
 
@@ -198,6 +201,8 @@ def _describe(name: str, s: dict) -> str:
         return f"fig8: {s['positions_mostly_solved']} of {s['valid_positions']} usable plate positions mostly solved"
     if name == "variants":
         return "variants (box task)\n" + "\n".join(line(k, v) for k, v in s["variants"].items())
+    if name == "clearance":
+        return "clearance (box task)\n" + "\n".join(line(k, v) for k, v in s["rules"].items())
     return f"{name}\n" + line("all starts", s["overall"])
 
 

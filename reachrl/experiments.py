@@ -415,6 +415,38 @@ def variants(s: Settings) -> dict:
     )
 
 
+#: name: NACConfig changes of the clearance experiment, beyond the paper.
+CLEARANCE_RULES: dict[str, dict[str, Any]] = {
+    "distance only (the paper's rule)": {},
+    "clearance 5 mm": {"clearance": 0.005},
+    "clearance 5 mm, contact term c4 = 10": {"clearance": 0.005, "c4": 10.0},
+}
+
+
+def clearance(s: Settings) -> dict[str, Any]:
+    """The box task (ds+rl, ``runs`` learners a rule) under success rules
+    that forbid sliding along the plate: how often and how fast each learns
+    a clear path, and how much room its final paths leave."""
+    e = s.experiment
+    t0 = time.perf_counter()
+    task = tasks.box_task(config=s.config)
+    jobs = [
+        Job(f"rule{v}_{r:03d}", task, s.nac.replace(**changes), v * 1000 + r)
+        for v, changes in enumerate(CLEARANCE_RULES.values())
+        for r in range(e.runs)
+    ]
+    recs = run_jobs(s, s.store(), jobs, "clearance")
+    rows = {}
+    for i, name in enumerate(CLEARANCE_RULES):
+        group = recs[i * e.runs : (i + 1) * e.runs]
+        rows[name] = {
+            **_stats(group, s.nac.max_trials),
+            "median_clearance_mm": float(1000 * np.median([float(r["ds_clearance"]) for r in group])),
+        }
+    summary = {"rules": rows, "changes": CLEARANCE_RULES, "wall_time_s": time.perf_counter() - t0, "settings": _settings_dict(s)}
+    return _finish(s.out, "clearance", summary, {"trials": np.array([[int(r["trials"]) for r in recs]])})
+
+
 _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "fig7": fig7,
     "fig8": fig8,
@@ -422,6 +454,7 @@ _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "fig15": lambda s: box_sweep(s, "ds+rl"),
     "fig13": chess_sweep,
     "variants": variants,
+    "clearance": clearance,
 }
 
 #: Experiment name -> (its task, the function that runs it).

@@ -97,9 +97,20 @@ class NACConfig:
         reward-convergence stop. It watches the noise-free reward of the
         current means, evaluated after every update (the paper's
         ``r_q(xi^s)``); the trials' own rewards carry the exploration noise.
+    hand_tolerance : float or None
+        With a robot, success also needs the hand within this many metres of
+        the goal configuration's hand (None: off, the paper's rule).
+    clearance : float or None
+        With a robot, success also needs the tested path to have no blocked
+        step and to keep at least this many metres from every obstacle, so
+        the arm never slides along one (None: off, the paper's rule).
     c1, c2, c3 : float or None
         Reward weights (eq 16: c1, c2; eq 33: c1, c2, c3); None takes the task
         kind's default (reach: 1, 100; forbidden: 1, 1000, 1000).
+    c4 : float
+        Weight of a reward term beyond the paper, ``-c4`` per blocked step of
+        the trial's rollout: it steers the learner away from paths that slide
+        along an obstacle (default 0, off).
     """
 
     exploration: ExplorationKind = _NAC["exploration"]
@@ -118,9 +129,12 @@ class NACConfig:
     gamma_d: float = _NAC["gamma_d"]
     h_r: int = _NAC["h_r"]
     epsilon_r: float = _NAC["epsilon_r"]
+    hand_tolerance: float | None = _NAC["hand_tolerance"]
+    clearance: float | None = _NAC["clearance"]
     c1: float | None = None
     c2: float | None = None
     c3: float | None = None
+    c4: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -131,7 +145,10 @@ class NACConfig:
             elif f.name in _INTEGER_FIELDS:
                 if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
                     raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
-            elif f.name in ("c1", "c2", "c3"):
+            elif f.name in ("hand_tolerance", "clearance"):
+                if v is not None and not _is_number(v):
+                    raise ValueError(f"NACConfig.{f.name} must be a number of metres or None, got {v!r}")
+            elif f.name in ("c1", "c2", "c3", "c4"):
                 if v is not None and (not _is_number(v) or not (math.isfinite(v) and v >= 0)):
                     raise ValueError(f"NACConfig.{f.name} must be a non-negative number or None, got {v!r}")
                 if v is not None and v > _MAX_WEIGHT:
@@ -195,6 +212,8 @@ class NACConfig:
             gamma_d=float(self.gamma_d),
             h_r=int(self.h_r),
             epsilon_r=float(self.epsilon_r),
+            hand_tolerance=None if self.hand_tolerance is None else float(self.hand_tolerance),
+            clearance=None if self.clearance is None else float(self.clearance),
         )
 
     def _core(self) -> _core.NacConfig:
@@ -253,8 +272,8 @@ class Task:
 
     def _core(self, config: NACConfig) -> _core.Task:
         """The core's task for ``config``'s reward weights (built once per weights)."""
-        key = config.weights(self.reward)
-        natives: dict[tuple[float, float, float], _core.Task] = self.__dict__["_natives"]
+        key = (*config.weights(self.reward), float(config.c4))
+        natives: dict[tuple[float, ...], _core.Task] = self.__dict__["_natives"]
         if key not in natives:
             b = self.basis
             natives[key] = _core.Task(
@@ -269,7 +288,8 @@ class Task:
                 self.start.tolist(),
                 self.goal.tolist(),
                 self.reward,
-                list(key),
+                list(key[:3]),
+                key[3],
             )
         return natives[key]
 
@@ -323,7 +343,7 @@ def _frozen(a: Float) -> Float:
 
 
 #: Version of the file :meth:`LearningResult.save` writes.
-RESULT_FORMAT = 1
+RESULT_FORMAT = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -354,6 +374,9 @@ class LearningResult:
         Their hand points (None without a robot).
     ds_distance, modulation_distance : float
         Joint-space distance of each final rollout's end to the goal.
+    ds_clearance, modulation_clearance : float
+        The arm's smallest distance to an obstacle along each final rollout
+        (0 when it touches one; infinity without a robot or obstacles).
     wall_time : float
         Seconds the learner ran.
     seed, learner : int
@@ -374,6 +397,8 @@ class LearningResult:
     modulation_hand: Float | None
     ds_distance: float
     modulation_distance: float
+    ds_clearance: float
+    modulation_clearance: float
     wall_time: float
     seed: int
     learner: int
@@ -395,6 +420,8 @@ class LearningResult:
             modulation_hand=r.modulation_hand,
             ds_distance=float(r.ds_distance),
             modulation_distance=float(r.modulation_distance),
+            ds_clearance=float(r.ds_clearance),
+            modulation_clearance=float(r.modulation_clearance),
             wall_time=float(r.wall_time),
             seed=int(seed),
             learner=int(learner),
@@ -408,7 +435,18 @@ class LearningResult:
         dict of str to ndarray
         """
         out: dict[str, np.ndarray] = {"format_version": np.array(RESULT_FORMAT)}
-        for name in ("success", "trials", "updates", "ds_distance", "modulation_distance", "wall_time", "seed", "learner"):
+        for name in (
+            "success",
+            "trials",
+            "updates",
+            "ds_distance",
+            "modulation_distance",
+            "ds_clearance",
+            "modulation_clearance",
+            "wall_time",
+            "seed",
+            "learner",
+        ):
             out[name] = np.array(getattr(self, name))
         for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means"):
             out[name] = getattr(self, name)
@@ -460,6 +498,8 @@ class LearningResult:
             modulation_hand=hand("modulation"),
             ds_distance=float(arrays["ds_distance"]),
             modulation_distance=float(arrays["modulation_distance"]),
+            ds_clearance=float(arrays["ds_clearance"]),
+            modulation_clearance=float(arrays["modulation_clearance"]),
             wall_time=float(arrays["wall_time"]),
             seed=int(arrays["seed"]),
             learner=int(arrays["learner"]),

@@ -237,6 +237,15 @@ def fig8(s: Summaries) -> str:
     return _table(["", *[f"{o:+.0f} cm across" for o in offsets]], rows)
 
 
+def clearance(s: Summaries) -> str:
+    """The box task under success rules that forbid sliding along the plate."""
+    rows = [
+        [name, _solved(st), _n(st["median_trials"], 1), f"{st['touching']}/{st['runs']}", f"{st['median_clearance_mm']:.1f} mm"]
+        for name, st in s["clearance"]["rules"].items()
+    ]
+    return _table(["success rule", "solved", "median trials", "final DS path touches", "median clearance"], rows)
+
+
 #: Every generated table, by the name its markers use.
 TABLES: dict[str, Callable[[Summaries], str]] = {
     "overview": overview,
@@ -249,6 +258,7 @@ TABLES: dict[str, Callable[[Summaries], str]] = {
     "fig9": fig9,
     "fig15": fig15,
     "fig13": fig13,
+    "clearance": clearance,
 }
 
 _MARK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report:(?P=name) -->)", re.S)

@@ -19,7 +19,7 @@ OPTIONS = _core.options()
 
 
 def test_learner_defaults_are_the_cores():
-    python = {f.name: f.default for f in fields(reachrl.NACConfig) if f.name not in ("c1", "c2", "c3")}
+    python = {f.name: f.default for f in fields(reachrl.NACConfig) if f.name not in ("c1", "c2", "c3", "c4")}
     assert python == CORE["nac"]
 
 

@@ -30,7 +30,18 @@ def test_the_result_carries_the_cores_trajectories(result, blocked_reach):
 def test_save_and_load_round_trip_every_field(result, tmp_path):
     path = result.save(tmp_path / "r.npz")
     back = LearningResult.load(path)
-    for name in ("success", "trials", "updates", "ds_distance", "modulation_distance", "wall_time", "seed", "learner"):
+    for name in (
+        "success",
+        "trials",
+        "updates",
+        "ds_distance",
+        "modulation_distance",
+        "ds_clearance",
+        "modulation_clearance",
+        "wall_time",
+        "seed",
+        "learner",
+    ):
         assert getattr(back, name) == getattr(result, name), name
     for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means", "ds_hand", "modulation_hand"):
         np.testing.assert_array_equal(getattr(back, name), getattr(result, name), err_msg=name)

@@ -113,7 +113,11 @@ impl Arm {
     /// The smallest distance between a link and an obstacle (0 when touching
     /// or penetrating; infinity without obstacles or link shapes).
     pub fn distance(&self, q: &[f64], scene: &Scene) -> Result<f64, Error> {
-        let poses = self.chain.link_poses(q)?;
+        Ok(self.distance_at(&self.chain.link_poses(q)?, scene))
+    }
+
+    /// The smallest link-obstacle distance given the link poses.
+    fn distance_at(&self, poses: &[Isometry3<f64>], scene: &Scene) -> f64 {
         let mut best = f64::INFINITY;
         for ls in &self.shapes {
             let pose = poses[ls.link] * ls.local;
@@ -121,7 +125,7 @@ impl Arm {
                 best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
             }
         }
-        Ok(best)
+        best
     }
 
     /// Every (link, obstacle) pair in contact at `q`.
@@ -177,6 +181,13 @@ impl ArmInScene<'_> {
 
     pub fn scene(&self) -> &Scene {
         self.scene
+    }
+
+    /// The arm's clearance at `q`: its smallest distance to an obstacle
+    /// (0 in contact, infinity without obstacles); the buffer is reused.
+    pub fn clearance(&mut self, q: &[f64]) -> f64 {
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm.distance_at(&self.poses, self.scene)
     }
 }
 

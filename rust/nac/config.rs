@@ -81,6 +81,13 @@ pub struct NacConfig {
     /// after every update.
     pub h_r: usize,
     pub epsilon_r: f64,
+    /// With a robot: success also needs the hand within this many metres
+    /// of the goal configuration's hand (off: None).
+    pub hand_tolerance: Option<f64>,
+    /// With a robot: success also needs the tested path to have no blocked
+    /// step and to keep at least this many metres from every obstacle (off:
+    /// None, the paper's rule).
+    pub clearance: Option<f64>,
 }
 
 impl Default for NacConfig {
@@ -102,6 +109,8 @@ impl Default for NacConfig {
             gamma_d: 1.0,
             h_r: 20,
             epsilon_r: 5.0,
+            hand_tolerance: None,
+            clearance: None,
         }
     }
 }
@@ -130,6 +139,20 @@ impl NacConfig {
         for (name, v) in [("beta_f", self.beta_f), ("gamma_d", self.gamma_d)] {
             if !(v > 0.0 && v <= 1.0) {
                 return Err(invalid(format!("{name} must lie in (0, 1], got {v}")));
+            }
+        }
+        if let Some(t) = self.hand_tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(invalid(format!(
+                    "hand_tolerance must be positive and finite (metres), got {t}"
+                )));
+            }
+        }
+        if let Some(c) = self.clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(invalid(format!(
+                    "clearance must be non-negative and finite (metres), got {c}"
+                )));
             }
         }
         for (name, v) in [

@@ -74,12 +74,19 @@ pub struct Learner<'a> {
     critics: Vec<Critic>,
     /// Scratch of the critics' Cholesky solve.
     scratch_l: Vec<f64>,
+    /// The hand at the goal configuration, for the hand-tolerance test.
+    goal_hand: Option<nalgebra::Vector3<f64>>,
 }
 
 impl<'a> Learner<'a> {
     pub fn new(task: &'a Task, cfg: &'a NacConfig) -> Result<Self, Error> {
         cfg.validate()?;
         task.validate()?;
+        if task.arm.is_none() && (cfg.hand_tolerance.is_some() || cfg.clearance.is_some()) {
+            return Err(invalid(
+                "hand_tolerance and clearance test the arm, so the task needs a robot",
+            ));
+        }
         let b = &*task.basis;
         let (n, k, s) = (b.n, b.k, b.s);
         let noise = ExplorationNoise::new(b, cfg)?;
@@ -107,10 +114,12 @@ impl<'a> Learner<'a> {
             })
             .collect::<Vec<_>>();
         let pmax = critics.iter().map(|c| c.n_params()).max().unwrap_or(1);
+        let mut scene = task.scene_checker();
+        let goal_hand = scene.hand_point(&task.goal);
         let mut learner = Self {
             task,
             cfg,
-            scene: task.scene_checker(),
+            scene,
             ws: Workspace::new(s),
             traj: Trajectory::new(n, s),
             test_traj: Trajectory::new(n, s),
@@ -121,6 +130,7 @@ impl<'a> Learner<'a> {
             noise,
             critics,
             scratch_l: vec![0.0; pmax * pmax],
+            goal_hand,
         };
         b.modulation_into(&learner.theta, &mut learner.m1);
         learner.m.copy_from_slice(&learner.m1);
@@ -168,6 +178,29 @@ impl<'a> Learner<'a> {
         close
             && (!self.task.reward.uses_forbidden()
                 || self.scene.forbidden_states(&self.test_traj) == 0)
+            && self.hand_reached()
+            && self.clear()
+    }
+
+    /// The optional hand-tolerance test of the tested path's end.
+    fn hand_reached(&mut self) -> bool {
+        let Some(tol) = self.cfg.hand_tolerance else {
+            return true;
+        };
+        let end = self.scene.hand_point(self.test_traj.last());
+        match (end, self.goal_hand) {
+            (Some(end), Some(goal)) => (end - goal).norm() <= tol,
+            _ => true, // refused in `new` when there is no robot
+        }
+    }
+
+    /// The optional clearance test of the tested path: no blocked step and
+    /// at least `clearance` from every obstacle.
+    fn clear(&mut self) -> bool {
+        let Some(c) = self.cfg.clearance else {
+            return true;
+        };
+        self.test_traj.blocked_steps() == 0 && self.scene.clearance(&self.test_traj) >= c
     }
 
     /// The noise-free reward of the current means: the modulation-only
@@ -328,6 +361,8 @@ impl<'a> Learner<'a> {
         let modulation_trajectory = self.test_traj.clone();
         let ds_hand = self.scene.hand_path(&ds_trajectory);
         let modulation_hand = self.scene.hand_path(&modulation_trajectory);
+        let ds_clearance = self.scene.clearance(&ds_trajectory);
+        let modulation_clearance = self.scene.clearance(&modulation_trajectory);
         let goal = &self.task.goal;
         LearningResult {
             success,
@@ -342,6 +377,8 @@ impl<'a> Learner<'a> {
             modulation_trajectory,
             ds_hand,
             modulation_hand,
+            ds_clearance,
+            modulation_clearance,
             wall_time: clock.elapsed().as_secs_f64(),
             cancelled: log.cancelled,
         }

@@ -74,6 +74,7 @@ pub(crate) mod tests {
             start: vec![0.0, 0.0],
             goal: vec![0.3, 0.6],
             reward: Reward::default_for(RewardKind::Reach),
+            contact_weight: 0.0,
         }
     }
 

@@ -23,6 +23,10 @@ pub struct LearningResult {
     /// Hand points (N x 3) of both, empty without a robot.
     pub ds_hand: Vec<f64>,
     pub modulation_hand: Vec<f64>,
+    /// The smallest distance of the arm to an obstacle along each final
+    /// rollout (0 in contact, infinity without a robot or obstacles).
+    pub ds_clearance: f64,
+    pub modulation_clearance: f64,
     /// Joint-space distance to the goal at the end of each final rollout.
     pub ds_distance: f64,
     pub modulation_distance: f64,

@@ -85,12 +85,22 @@ pub struct Task {
     pub start: Vec<f64>,
     pub goal: Vec<f64>,
     pub reward: Reward,
+    /// Weight of a reward term `-c4 * (blocked steps of the rollout)`, off
+    /// (0) for the paper's experiments; it steers the learner to paths that
+    /// do not slide along an obstacle.
+    pub contact_weight: f64,
 }
 
 impl Task {
     pub fn validate(&self) -> Result<(), Error> {
         self.basis.validate()?;
         self.reward.validate()?;
+        if !(self.contact_weight.is_finite() && (0.0..=MAX_WEIGHT).contains(&self.contact_weight)) {
+            return Err(invalid(format!(
+                "the contact weight must lie in [0, {MAX_WEIGHT:e}], got {}",
+                self.contact_weight
+            )));
+        }
         let s = self.ds.dof();
         if self.basis.s != s {
             return Err(invalid(format!(
@@ -177,6 +187,25 @@ impl TaskScene<'_> {
         }
     }
 
+    /// The smallest clearance along a trajectory (infinity without a robot
+    /// or obstacles).
+    pub fn clearance(&mut self, traj: &Trajectory) -> f64 {
+        match self {
+            TaskScene::Free(_) => f64::INFINITY,
+            TaskScene::Arm(a) => (0..traj.len())
+                .map(|n| a.clearance(traj.position(n)))
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The hand point at `q`; None without a robot.
+    pub fn hand_point(&mut self, q: &[f64]) -> Option<Vector3<f64>> {
+        match self {
+            TaskScene::Free(_) => None,
+            TaskScene::Arm(a) => Some(a.hand(q)),
+        }
+    }
+
     /// The hand points (N x 3, row-major) of a trajectory; empty without a robot.
     pub fn hand_path(&mut self, traj: &Trajectory) -> Vec<f64> {
         match self {
@@ -219,12 +248,17 @@ impl Task {
             similarity += euclidean(&command[row.clone()], &demonstrated[row]);
         }
         let dist = traj.final_distance(&self.goal);
-        match self.reward {
+        let r = match self.reward {
             Reward::Reach { c1, c2 } => -c1 * similarity - c2 * dist,
             Reward::Forbidden { c1, c2, c3 } => {
                 let inside = scene.forbidden_states(traj) as f64;
                 -c1 * similarity - c2 * inside - c3 * dist
             }
+        };
+        if self.contact_weight > 0.0 {
+            r - self.contact_weight * traj.blocked_steps() as f64
+        } else {
+            r
         }
     }
 

@@ -79,6 +79,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("gamma_d", n.gamma_d)?;
     nac.set_item("h_r", n.h_r)?;
     nac.set_item("epsilon_r", n.epsilon_r)?;
+    nac.set_item("hand_tolerance", n.hand_tolerance)?;
+    nac.set_item("clearance", n.clearance)?;
     out.set_item("nac", nac)?;
 
     let p = DsParams::default();

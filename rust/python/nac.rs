@@ -24,7 +24,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -44,6 +44,8 @@ impl PyNacConfig {
         gamma_d: f64,
         h_r: usize,
         epsilon_r: f64,
+        hand_tolerance: Option<f64>,
+        clearance: Option<f64>,
     ) -> PyResult<Self> {
         let cfg = NacConfig {
             exploration: choice(exploration)?,
@@ -62,6 +64,8 @@ impl PyNacConfig {
             gamma_d,
             h_r,
             epsilon_r,
+            hand_tolerance,
+            clearance,
         };
         cfg.validate().map_err(to_py)?;
         Ok(Self {
@@ -92,7 +96,7 @@ pub(crate) struct PyTask {
 #[pymethods]
 impl PyTask {
     #[new]
-    #[pyo3(signature = (ds, robot, scene, h, c, sigma, mu, component_cov, start, goal, reward, weights))]
+    #[pyo3(signature = (ds, robot, scene, h, c, sigma, mu, component_cov, start, goal, reward, weights, contact_weight))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -108,6 +112,7 @@ impl PyTask {
         goal: Vec<f64>,
         reward: &str,
         weights: [f64; 3],
+        contact_weight: f64,
     ) -> PyResult<Self> {
         if h.ndim() != 2 || mu.ndim() != 2 {
             return Err(PyValueError::new_err(
@@ -136,6 +141,7 @@ impl PyTask {
             start,
             goal,
             reward: Reward::of_kind(choice(reward)?, weights),
+            contact_weight,
         };
         task.validate().map_err(to_py)?;
         Ok(Self {
@@ -265,6 +271,14 @@ impl PyLearningResult {
     #[getter]
     fn modulation_hand<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
         hand(py, &self.inner.modulation_hand)
+    }
+    #[getter]
+    fn ds_clearance(&self) -> f64 {
+        self.inner.ds_clearance
+    }
+    #[getter]
+    fn modulation_clearance(&self) -> f64 {
+        self.inner.modulation_clearance
     }
     #[getter]
     fn ds_distance(&self) -> f64 {
