@@ -1,10 +1,12 @@
 """A learner's typed result: everything the core knows crosses the language
 boundary, and a saved result loads back bit for bit."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from reachrl import LearningResult, NACConfig, learn
+from reachrl import LearningResult, NACConfig, Trajectory, learn
 from reachrl.experiments import RunStore
 
 
@@ -30,25 +32,15 @@ def test_the_result_carries_the_cores_trajectories(result, blocked_reach):
 def test_save_and_load_round_trip_every_field(result, tmp_path):
     path = result.save(tmp_path / "r.npz")
     back = LearningResult.load(path)
-    for name in (
-        "success",
-        "trials",
-        "updates",
-        "ds_distance",
-        "modulation_distance",
-        "ds_clearance",
-        "modulation_clearance",
-        "wall_time",
-        "seed",
-        "learner",
-    ):
-        assert getattr(back, name) == getattr(result, name), name
-    for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means", "ds_hand", "modulation_hand"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(result, name), err_msg=name)
-    for name in ("ds_trajectory", "modulation_trajectory"):
-        a, b = getattr(back, name), getattr(result, name)
-        for field in ("times", "positions", "velocities", "blocked", "goal"):
-            np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{name}.{field}")
+    for f in dataclasses.fields(LearningResult):
+        a, b = getattr(back, f.name), getattr(result, f.name)
+        if isinstance(b, Trajectory):
+            for part in dataclasses.fields(Trajectory):
+                np.testing.assert_array_equal(getattr(a, part.name), getattr(b, part.name), err_msg=f"{f.name}.{part.name}")
+        elif isinstance(b, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+        else:
+            assert a == b and type(a) is type(b), f.name
     # the experiments' store keeps the same file
     store = RunStore(tmp_path / "runs")
     store.save("one", result)
