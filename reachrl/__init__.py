@@ -16,9 +16,11 @@ if TYPE_CHECKING:
     from .demos import Demonstrations
     from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
     from .gmr import GMR, ModulationBasis
-    from .nac import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
+    from .learning_result import LearningResult
+    from .nac import Interrupted, NACConfig, learn, learn_many
     from .robot import IKResult, Robot, URDFError
     from .scene import Box, Capsule, Cylinder, Scene, Sphere
+    from .task import Task
 
 #: Public name -> the module that defines it.
 _HOME = {
@@ -30,9 +32,9 @@ _HOME = {
     "GMR": "gmr",
     "ModulationBasis": "gmr",
     "Interrupted": "nac",
-    "LearningResult": "nac",
+    "LearningResult": "learning_result",
     "NACConfig": "nac",
-    "Task": "nac",
+    "Task": "task",
     "learn": "nac",
     "learn_many": "nac",
     "IKResult": "robot",

@@ -20,7 +20,9 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from distributed import Client
 
-    from .nac import LearningResult, NACConfig, Task
+    from .learning_result import LearningResult
+    from .nac import NACConfig
+    from .task import Task
 
 INSTALL_HINT = "Dask is an optional dependency of reachrl: pip install 'reachrl[dask]'"
 

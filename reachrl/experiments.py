@@ -25,9 +25,11 @@ import numpy as np
 from . import tasks
 from .catalogue import EXPERIMENT_TASKS
 from .config import Config, ExperimentConfig, TaskName, default_config
-from .nac import LearningResult, NACConfig, Task, learn_many
+from .learning_result import LearningResult
+from .nac import NACConfig, learn_many
 from .results import read_json, write_json, write_npz
 from .scene import Box
+from .task import Task
 
 
 def _plots() -> ModuleType:

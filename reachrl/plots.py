@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from mpl_toolkits.mplot3d import Axes3D
 
-    from .nac import Task
+    from .task import Task
 
 #: One learner's stored result (the arrays of ``LearningResult.to_arrays``).
 Record = Mapping[str, Any]

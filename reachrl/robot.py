@@ -60,6 +60,7 @@ class Robot:
         tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
         ignore_meshes: bool = False,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
+        self_collision: bool = False,
     ) -> Robot:
         """Load the chain from ``base_link`` (default: the root) to ``tip_link``
         (default: the one leaf of the tree) of a URDF file.
@@ -70,7 +71,10 @@ class Robot:
         the URDF's folder, ``package://NAME/...`` from a folder ``NAME`` inside
         one of ``package_dirs`` (as ROS tools and pinocchio resolve them). With
         ``ignore_meshes`` such links are not collision-tested and are listed in
-        :attr:`ignored_mesh_links`.
+        :attr:`ignored_mesh_links`. With ``self_collision`` the links are also
+        tested against each other, except adjacent links, links the same
+        joints move, and pairs that already touch at a rollout's start (links
+        fixed to the base are not tested: put the base in the scene).
 
         Returns
         -------
@@ -89,7 +93,7 @@ class Robot:
         except OSError as exc:
             raise FileNotFoundError(f"cannot read URDF {os.fspath(path)!r}: {exc.strerror}") from None
         folder = os.path.dirname(os.path.abspath(path))
-        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs)
+        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs, self_collision)
 
     @classmethod
     def from_urdf_string(
@@ -101,6 +105,7 @@ class Robot:
         ignore_meshes: bool = False,
         base_dir: str | os.PathLike[str] | None = None,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
+        self_collision: bool = False,
     ) -> Robot:
         """Like :meth:`from_urdf`, from URDF text; relative mesh names are read
         from ``base_dir``.
@@ -113,7 +118,7 @@ class Robot:
         offset = (float(off[0]), float(off[1]), float(off[2]))
         folder = None if base_dir is None else os.fspath(base_dir)
         dirs = [os.fspath(d) for d in package_dirs]
-        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs)
+        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs, bool(self_collision))
         return cls(_core.Robot.from_urdf_string(*spec), spec)
 
     @classmethod
@@ -153,6 +158,11 @@ class Robot:
     def collision_links(self) -> list[str]:
         """Moving links that carry collision shapes."""
         return list(self._core.collision_links)
+
+    @property
+    def self_collision(self) -> bool:
+        """Whether the links are also tested against each other."""
+        return self._core.self_collision
 
     @property
     def ignored_mesh_links(self) -> list[str]:

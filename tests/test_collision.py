@@ -122,3 +122,45 @@ def test_blocked_rollout_matches_the_numpy_reference(contact):
     np.testing.assert_array_equal(traj.blocked, blocked)
     np.testing.assert_allclose(traj.positions, pos, atol=1e-12)
     np.testing.assert_allclose(traj.velocities, vel, atol=1e-10)
+
+
+#: A planar arm of three 10 cm links (capsules along x) about parallel z axes:
+#: folding the elbows far enough lays link 3 across link 1.
+_LINK = (
+    '<link name="{name}"><collision><origin xyz="0.05 0 0" rpy="0 1.5707963 0"/>'
+    '<geometry><capsule radius="0.01" length="0.08"/></geometry></collision></link>'
+)
+_JOINT = (
+    '<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+    '<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+)
+FOLDING_ARM = (
+    '<robot name="fold"><link name="base"/>'
+    + "".join(_LINK.format(name=f"l{i}") for i in (1, 2, 3))
+    + _JOINT.format(name="j1", parent="base", child="l1", x=0)
+    + _JOINT.format(name="j2", parent="l1", child="l2", x=0.1)
+    + _JOINT.format(name="j3", parent="l2", child="l3", x=0.1)
+    + "</robot>"
+)
+
+
+def test_self_collision_blocks_a_fold_onto_the_arm_and_skips_adjacent_links():
+    free = Robot.from_urdf_string(FOLDING_ARM)
+    guarded = Robot.from_urdf_string(FOLDING_ARM, self_collision=True)
+    assert guarded.self_collision and not free.self_collision
+    straight, folded = np.zeros(3), np.array([0.0, 2.6, 2.6])  # link 3 lies back across link 1
+    # adjacent links meet at their joints and are not a collision
+    assert not guarded.in_collision(straight, Scene())
+    assert guarded.in_collision(folded, Scene()) and not free.in_collision(folded, Scene())
+    ds = reachrl.DynamicalSystem(robot=guarded, contact="freeze")
+    traj = ds.rollout(straight, folded, robot=guarded, scene=Scene())
+    assert traj.blocked.any() and not guarded.in_collision(traj.positions, Scene()).any()
+    assert not reachrl.DynamicalSystem(robot=free).rollout(straight, folded, robot=free, scene=Scene()).blocked.any()
+
+
+def test_pairs_touching_at_the_start_are_left_untested():
+    guarded = Robot.from_urdf_string(FOLDING_ARM, self_collision=True)
+    folded = np.array([0.0, 2.6, 2.6])
+    # a rollout that starts folded may unfold: the pair touching at the start is not a collision
+    traj = reachrl.DynamicalSystem(robot=guarded).rollout(folded, np.zeros(3), robot=guarded, scene=Scene())
+    assert traj.final_distance < 0.05

@@ -13,6 +13,7 @@ import pytest
 import reachrl
 from reachrl import _core, config, ds, gmr, nac
 from reachrl.config import DemoConfig, DSConfig, default_config
+from reachrl.task import RewardKind
 
 CORE = _core.defaults()
 OPTIONS = _core.options()
@@ -37,7 +38,7 @@ def test_reward_weights_default_to_the_cores():
         (nac.CriticKind, "critic"),
         (nac.LearnMode, "mode"),
         (nac.StopRule, "stop"),
-        (nac.RewardKind, "reward"),
+        (RewardKind, "reward"),
         (ds.ContactModel, "contact"),
         (ds.Mode, "rollout_mode"),
     ],

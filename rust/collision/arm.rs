@@ -26,6 +26,9 @@ pub(crate) struct LinkShape {
 pub struct Arm {
     pub chain: Chain,
     pub(crate) shapes: Vec<LinkShape>,
+    /// With self-collision: the pairs of shapes (indices into `shapes`) that
+    /// can meet: on links neither adjacent nor moved by the same joints.
+    self_pairs: Vec<(usize, usize)>,
 }
 
 /// A link touching an obstacle.
@@ -57,7 +60,56 @@ impl Arm {
                 });
             }
         }
-        Ok(Self { chain, shapes })
+        Ok(Self {
+            chain,
+            shapes,
+            self_pairs: Vec::new(),
+        })
+    }
+
+    /// The arm with its links also tested against each other, except pairs
+    /// on adjacent links (they meet at their joint by construction) and on
+    /// links that the same joints move (they never move relative to each
+    /// other). Links fixed to the base are not part of it: put the base in
+    /// the scene as an obstacle.
+    pub fn with_self_collision(mut self) -> Self {
+        let s = &self.shapes;
+        self.self_pairs = (0..s.len())
+            .flat_map(|a| (a + 1..s.len()).map(move |b| (a, b)))
+            .filter(|&(a, b)| {
+                s[a].link.abs_diff(s[b].link) > 1 && s[a].last_q_index != s[b].last_q_index
+            })
+            .collect();
+        self
+    }
+
+    /// Whether self-collision is tested.
+    pub fn self_collision(&self) -> bool {
+        !self.self_pairs.is_empty()
+    }
+
+    /// Which self pairs touch, given the link poses; `first_moved` skips the
+    /// pairs that no moved joint separates (none of their joints moved).
+    fn self_touches(
+        &self,
+        poses: &[Isometry3<f64>],
+        first_moved: usize,
+        excluded: &[bool],
+    ) -> bool {
+        (0..self.self_pairs.len()).any(|k| {
+            let (a, b) = self.self_pairs[k];
+            let moved = self.shapes[a].last_q_index.max(self.shapes[b].last_q_index) >= first_moved;
+            moved && !excluded.get(k).copied().unwrap_or(false) && self.pair_touches(poses, k)
+        })
+    }
+
+    /// Whether self pair `k` touches, given the link poses.
+    fn pair_touches(&self, poses: &[Isometry3<f64>], k: usize) -> bool {
+        let (a, b) = self.self_pairs[k];
+        let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
+        let (pa, pb) = (poses[sa.link] * sa.local, poses[sb.link] * sb.local);
+        sa.shape.aabb(&pa).intersects(&sb.shape.aabb(&pb))
+            && touching(&pa, &sa.shape, &pb, &sb.shape)
     }
 
     pub fn dof(&self) -> usize {
@@ -101,13 +153,15 @@ impl Arm {
             scene,
             poses: vec![Isometry3::identity(); self.chain.links.len()],
             memo: None,
+            excluded: vec![false; self.self_pairs.len()],
         }
     }
 
-    /// Whether the arm at `q` touches an obstacle.
+    /// Whether the arm at `q` touches an obstacle (or, with self-collision,
+    /// itself).
     pub fn in_collision(&self, q: &[f64], scene: &Scene) -> Result<bool, Error> {
         let poses = self.chain.link_poses(q)?;
-        Ok(self.collides(&poses, scene, 0))
+        Ok(self.collides(&poses, scene, 0) || self.self_touches(&poses, 0, &[]))
     }
 
     /// The smallest distance between a link and an obstacle (0 when touching
@@ -166,6 +220,8 @@ pub struct ArmInScene<'a> {
     /// Built on the first blocked `slide` step: `freeze` never needs it, and
     /// its size grows as 2^joints.
     memo: Option<SubsetMemo>,
+    /// Self pairs that already touch at the rollout's start, left untested.
+    excluded: Vec<bool>,
 }
 
 impl ArmInScene<'_> {
@@ -193,14 +249,26 @@ impl ArmInScene<'_> {
 
 impl Obstruction for ArmInScene<'_> {
     fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool {
-        if self.scene.obstacles.is_empty() {
+        let obstacles = !self.scene.obstacles.is_empty();
+        if !obstacles && !self.arm.self_collision() {
             return false;
         }
         self.arm.chain.link_poses_into(q, &mut self.poses);
-        self.arm.collides(&self.poses, self.scene, first_moved)
+        (obstacles && self.arm.collides(&self.poses, self.scene, first_moved))
+            || self
+                .arm
+                .self_touches(&self.poses, first_moved, &self.excluded)
     }
 
     fn check_start(&mut self, q: &[f64]) -> Result<(), Error> {
+        if self.arm.self_collision() {
+            // Pairs that touch at the start (a gripper's fingers, say) are
+            // left untested for this rollout.
+            self.arm.chain.link_poses_into(q, &mut self.poses);
+            for k in 0..self.excluded.len() {
+                self.excluded[k] = self.arm.pair_touches(&self.poses, k);
+            }
+        }
         if !self.blocks(q, 0) {
             return Ok(());
         }
@@ -224,6 +292,9 @@ impl Obstruction for ArmInScene<'_> {
     }
 
     fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
+        if self.arm.self_collision() {
+            return self.blocks(trial, first_moved); // the memo shares obstacle verdicts only
+        }
         if self.scene.obstacles.is_empty() {
             return false;
         }

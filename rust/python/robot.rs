@@ -66,7 +66,7 @@ impl PyRobot {
 #[pymethods]
 impl PyRobot {
     #[staticmethod]
-    #[pyo3(signature = (text, base_link, tip_link, tip_offset, ignore_meshes, base_dir, package_dirs))]
+    #[pyo3(signature = (text, base_link, tip_link, tip_offset, ignore_meshes, base_dir, package_dirs, self_collision))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn from_urdf_string(
@@ -77,6 +77,7 @@ impl PyRobot {
         ignore_meshes: bool,
         base_dir: Option<PathBuf>,
         package_dirs: Vec<PathBuf>,
+        self_collision: bool,
     ) -> PyResult<Self> {
         let spec = ChainSpec {
             base_link,
@@ -87,8 +88,13 @@ impl PyRobot {
             package_dirs,
         };
         let chain = Chain::from_urdf_str(text, &spec).map_err(to_py)?;
+        let arm = Arm::new(chain).map_err(to_py)?;
         Ok(Self {
-            arm: Arc::new(Arm::new(chain).map_err(to_py)?),
+            arm: Arc::new(if self_collision {
+                arm.with_self_collision()
+            } else {
+                arm
+            }),
         })
     }
 
@@ -125,6 +131,11 @@ impl PyRobot {
     #[getter]
     fn collision_links(&self) -> Vec<String> {
         self.arm.collision_links()
+    }
+
+    #[getter]
+    fn self_collision(&self) -> bool {
+        self.arm.self_collision()
     }
 
     #[getter]
