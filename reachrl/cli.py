@@ -61,7 +61,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     from . import tasks
     from .nac import learn
-    from .results import write_json, write_npz
+    from .results import write_json
 
     out = Path(args.out or "results/demo")
     t0 = time.perf_counter()
@@ -88,13 +88,7 @@ def _demo(args: argparse.Namespace) -> int:
         "means": res.means,
     }
     write_json(out / f"demo_{args.task}.json", summary)
-    write_npz(
-        out / f"demo_{args.task}.npz",
-        rewards=res.rewards,
-        ds_positions=res.ds_trajectory.positions,
-        ds_hand=res.ds_hand,
-        modulation_hand=res.modulation_hand,
-    )
+    res.save(out / f"demo_{args.task}.npz")  # every field; reachrl.LearningResult.load reads it
     from . import plots  # matplotlib only when a figure is drawn
 
     plots.fig6(task, task.hand_path(unlearned.positions), res.to_arrays(), None, path=out / f"demo_{args.task}")

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from reachrl import experiments
+from reachrl import LearningResult, experiments
 from reachrl.cli import main
 
 
@@ -28,7 +28,8 @@ def test_demo_box_solves_and_saves(tmp_path, capsys):
     summary = json.loads((tmp_path / "demo_box.json").read_text())
     assert summary["success"] and summary["trials"] > 1 and summary["final_distance_rad"] < 0.05
     assert (tmp_path / "demo_box.png").stat().st_size > 10_000
-    assert (tmp_path / "demo_box.npz").exists()
+    saved = LearningResult.load(tmp_path / "demo_box.npz")
+    assert saved.trials == summary["trials"] and saved.success
 
 
 @pytest.mark.parametrize(
