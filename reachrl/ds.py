@@ -6,7 +6,10 @@ the typed, documented Python face of it.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -15,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from ._arrays import Float, as_array
 from ._defaults import DEFAULTS
+from .results import write_text
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -76,6 +80,25 @@ class Trajectory:
     def final_distance(self) -> float:
         """Joint-space Euclidean distance from ``xs_T`` to the goal."""
         return float(np.linalg.norm(self.positions[-1] - self.goal))
+
+    def to_csv(self, path: str | os.PathLike[str], joint_names: Sequence[str] | None = None) -> Path:
+        """Write the trajectory as a controller takes it: columns ``t``, then
+        each joint's position and velocity (``<name>``, ``<name>_velocity``;
+        names default to ``q1 .. qs``), one row a sample, atomically.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        s = self.positions.shape[1]
+        names = [f"q{i + 1}" for i in range(s)] if joint_names is None else [str(n) for n in joint_names]
+        if len(names) != s or len(set(names)) != s or any(not n or "," in n for n in names):
+            raise ValueError(f"joint_names must be {s} distinct names without commas, got {names!r}")
+        header = ",".join(["t", *names, *(f"{n}_velocity" for n in names)])
+        table = np.column_stack([self.times, self.positions, self.velocities])
+        lines = [header] + [",".join(repr(float(v)) for v in row) for row in table]
+        return write_text(path, "\n".join(lines) + "\n")
 
 
 class DynamicalSystem:

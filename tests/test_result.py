@@ -53,3 +53,18 @@ def test_a_file_of_another_format_is_refused(result, tmp_path):
     np.savez(tmp_path / "old.npz", **arrays)
     with pytest.raises(ValueError, match="format version 99"):
         LearningResult.load(tmp_path / "old.npz")
+
+
+def test_a_trajectory_goes_to_csv_as_a_controller_takes_it(result, blocked_reach, tmp_path):
+    traj = result.ds_trajectory
+    names = blocked_reach.robot.joint_names
+    path = traj.to_csv(tmp_path / "learned.csv", names)
+    lines = path.read_text().splitlines()
+    assert lines[0] == ",".join(["t", *names, *(f"{n}_velocity" for n in names)])
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(table[:, 0], traj.times)
+    np.testing.assert_array_equal(table[:, 1 : 1 + len(names)], traj.positions)  # repr round-trips floats exactly
+    np.testing.assert_array_equal(table[:, 1 + len(names) :], traj.velocities)
+    assert np.linalg.norm(table[-1, 1 : 1 + len(names)] - blocked_reach.goal) < 0.05  # it reaches the goal
+    with pytest.raises(ValueError, match="distinct names"):
+        traj.to_csv(tmp_path / "x.csv", ["a", "a", "b", "c"])
