@@ -104,3 +104,13 @@ def test_an_experiment_on_a_cluster_is_stored_as_a_local_one(tmp_path):
     assert sorted(p.name for p in (tmp_path / "dask" / "runs").iterdir()) == sorted(
         p.name for p in (tmp_path / "local" / "runs").iterdir()
     )
+
+
+def test_without_dask_the_option_says_how_to_install_it(monkeypatch, capsys, blocked_reach):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    with pytest.raises(ImportError, match=r"pip install 'reachrl\[dask\]'"):
+        connect("local:2")
+    assert main(["experiment", "fig7", "--quick", "--dask", "local:2", "--out", "/nonexistent/x"]) == 2
+    assert "pip install 'reachrl[dask]'" in capsys.readouterr().err
