@@ -163,6 +163,7 @@ class NacConfig:
         epsilon_r: float,
         hand_tolerance: float | None,
         clearance: float | None,
+        ds_weight: float | None,
     ) -> NacConfig: ...
 
 @final
@@ -199,6 +200,8 @@ class LearningResult:
     def evaluation_trials(self) -> NDArray[np.int64]: ...
     @property
     def evaluation_rewards(self) -> _F64: ...
+    @property
+    def evaluation_ds_distances(self) -> _F64: ...
     @property
     def means(self) -> _F64: ...
     @property

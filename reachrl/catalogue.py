@@ -18,4 +18,5 @@ EXPERIMENT_TASKS: dict[str, TaskName] = {
     "fig13": "chess",
     "variants": "box",
     "clearance": "box",
+    "convergence": "box",
 }

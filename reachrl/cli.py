@@ -42,6 +42,9 @@ experiments (the paper's section 3, synthetic demonstrations):
   clearance beyond the paper: the box task when success also forbids
             sliding along the plate (5 mm clearance, with and without a
             contact term in the reward), 12 runs each
+  convergence beyond the paper: the box task with the convergence stop for
+            several weights of a reward term that scores the dynamical
+            system's path, 12 runs each
   all       all of the above, each under OUT/<name>"""
 
 
@@ -195,6 +198,8 @@ def _describe(name: str, s: dict) -> str:
         return f"fig8: {s['positions_mostly_solved']} of {s['valid_positions']} usable plate positions mostly solved"
     if name == "variants":
         return "variants (box task)\n" + "\n".join(line(k, v) for k, v in s["variants"].items())
+    if name == "convergence":
+        return "convergence (box task)\n" + "\n".join(line(f"w = {k}", v) for k, v in s["weights"].items())
     if name == "clearance":
         return "clearance (box task)\n" + "\n".join(line(k, v) for k, v in s["rules"].items())
     return f"{name}\n" + line("all starts", s["overall"])

@@ -210,7 +210,7 @@ def fig7(s: Settings) -> dict:
     plate = tasks.default_plate(s.config)
     unlearned = task.hand_path(task.rollout().positions)
     _plots().fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
-    _plots().fig7(dist, conv, path=out / "fig7")
+    _plots().fig7(dist, conv, cfg_c.d, path=out / "fig7")
     summary = {
         "distance_stop": _stats(dist, cfg_d.max_trials),
         "convergence_stop": _stats(conv, cfg_c.max_trials),
@@ -449,6 +449,34 @@ def clearance(s: Settings) -> dict[str, Any]:
     return _finish(s.out, "clearance", summary, {"trials": np.array([[int(r["trials"]) for r in recs]])})
 
 
+#: The weights of the dynamical-system term the convergence experiment compares.
+CONVERGENCE_WEIGHTS = (0.0, 1.0, 2.0, 4.0)
+
+
+def convergence(s: Settings) -> dict[str, Any]:
+    """The box task with the convergence stop (ds+rl, ``runs`` learners a
+    weight) for each weight of the reward's dynamical-system term: whether
+    the dynamical-system path still succeeds when learning stops, and when
+    it stops."""
+    e = s.experiment
+    t0 = time.perf_counter()
+    task = tasks.box_task(config=s.config)
+    cfgs = [s.nac.replace(stop="convergence", ds_weight=w) for w in CONVERGENCE_WEIGHTS]
+    jobs = [Job(f"w{v}_{r:03d}", task, cfg, v * 1000 + r) for v, cfg in enumerate(cfgs) for r in range(e.runs)]
+    recs = run_jobs(s, s.store(), jobs, "convergence")
+    rows = {}
+    for i, w in enumerate(CONVERGENCE_WEIGHTS):
+        group = recs[i * e.runs : (i + 1) * e.runs]
+        rows[f"{w:g}"] = {
+            **_stats(group, s.nac.max_trials),
+            "ds_within_d": int(sum(float(r["ds_distance"]) < s.nac.d for r in group)),
+            "modulation_within_d": int(sum(float(r["modulation_distance"]) < s.nac.d for r in group)),
+            "median_ds_distance": float(np.median([float(r["ds_distance"]) for r in group])),
+        }
+    summary = {"weights": rows, "wall_time_s": time.perf_counter() - t0, "settings": _settings_dict(s)}
+    return _finish(s.out, "convergence", summary, {"trials": np.array([int(r["trials"]) for r in recs])})
+
+
 _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "fig7": fig7,
     "fig8": fig8,
@@ -457,6 +485,7 @@ _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "fig13": chess_sweep,
     "variants": variants,
     "clearance": clearance,
+    "convergence": convergence,
 }
 
 #: Experiment name -> (its task, the function that runs it).

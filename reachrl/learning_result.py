@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
 
 #: Version of the file :meth:`LearningResult.save` writes.
-RESULT_FORMAT = 2
+RESULT_FORMAT = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,9 +40,11 @@ class LearningResult:
     rewards : (trials,) array
         ``rewards[q]`` is the reward of trial q + 1 (trial 1: the noiseless
         demonstrated command).
-    evaluation_trials, evaluation_rewards : arrays
+    evaluation_trials, evaluation_rewards, evaluation_ds_distances : arrays
         The noise-free reward of the means at trial 1 and, with the
-        convergence stop, after every update (and at a distance stop's success).
+        convergence stop, after every update (and at a distance stop's
+        success), with the dynamical system's distance to the goal under
+        those means (the DS test).
     means : (K, s) array
         The learned GMM means.
     ds_trajectory, modulation_trajectory : Trajectory
@@ -68,6 +70,7 @@ class LearningResult:
     rewards: Float
     evaluation_trials: NDArray[np.int64]
     evaluation_rewards: Float
+    evaluation_ds_distances: Float
     means: Float
     ds_trajectory: Trajectory
     modulation_trajectory: Trajectory
@@ -91,6 +94,7 @@ class LearningResult:
             rewards=r.rewards,
             evaluation_trials=r.evaluation_trials,
             evaluation_rewards=r.evaluation_rewards,
+            evaluation_ds_distances=r.evaluation_ds_distances,
             means=r.means,
             ds_trajectory=Trajectory(times, r.ds_positions, r.ds_velocities, r.ds_blocked, goal),
             modulation_trajectory=Trajectory(times, r.modulation_positions, r.modulation_velocities, r.modulation_blocked, goal),
@@ -126,7 +130,7 @@ class LearningResult:
             "learner",
         ):
             out[name] = np.array(getattr(self, name))
-        for name in ("rewards", "evaluation_trials", "evaluation_rewards", "means"):
+        for name in ("rewards", "evaluation_trials", "evaluation_rewards", "evaluation_ds_distances", "means"):
             out[name] = getattr(self, name)
         out["times"] = self.ds_trajectory.times
         out["goal"] = self.ds_trajectory.goal
@@ -169,6 +173,7 @@ class LearningResult:
             rewards=np.asarray(arrays["rewards"]),
             evaluation_trials=np.asarray(arrays["evaluation_trials"]).astype(np.int64),
             evaluation_rewards=np.asarray(arrays["evaluation_rewards"]),
+            evaluation_ds_distances=np.asarray(arrays["evaluation_ds_distances"]),
             means=np.asarray(arrays["means"]),
             ds_trajectory=traj("ds"),
             modulation_trajectory=traj("modulation"),

@@ -89,6 +89,13 @@ class NACConfig:
         reward-convergence stop. It watches the noise-free reward of the
         current means, evaluated after every update (the paper's
         ``r_q(xi^s)``); the trials' own rewards carry the exploration noise.
+    ds_weight : float or None
+        Weight ``w`` of a reward term beyond the paper,
+        ``-w * c ||xs_T - xg||`` (``c`` the task's distance weight), for the
+        dynamical-system rollout of each trial's command and of the means'
+        noise-free evaluation. None (default): 0 with the distance stop (the
+        paper's reward) and 1 with the convergence stop, which without it
+        optimises the modulation alone and loses the reproduction.
     hand_tolerance : float or None
         With a robot, success also needs the hand within this many metres of
         the goal configuration's hand (None: off, the paper's rule).
@@ -121,6 +128,7 @@ class NACConfig:
     gamma_d: float = _NAC["gamma_d"]
     h_r: int = _NAC["h_r"]
     epsilon_r: float = _NAC["epsilon_r"]
+    ds_weight: float | None = _NAC["ds_weight"]
     hand_tolerance: float | None = _NAC["hand_tolerance"]
     clearance: float | None = _NAC["clearance"]
     c1: float | None = None
@@ -137,7 +145,7 @@ class NACConfig:
             elif f.name in _INTEGER_FIELDS:
                 if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
                     raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
-            elif f.name in ("hand_tolerance", "clearance"):
+            elif f.name in ("hand_tolerance", "clearance", "ds_weight"):
                 if v is not None and not _is_number(v):
                     raise ValueError(f"NACConfig.{f.name} must be a number of metres or None, got {v!r}")
             elif f.name in ("c1", "c2", "c3", "c4"):
@@ -206,6 +214,7 @@ class NACConfig:
             epsilon_r=float(self.epsilon_r),
             hand_tolerance=None if self.hand_tolerance is None else float(self.hand_tolerance),
             clearance=None if self.clearance is None else float(self.clearance),
+            ds_weight=None if self.ds_weight is None else float(self.ds_weight),
         )
 
     def _core(self) -> _core.NacConfig:

@@ -234,13 +234,15 @@ def _evaluation_curve(run: Record, n: int) -> np.ndarray:
     return values[np.clip(idx, 0, len(values) - 1)]
 
 
-def fig7(distance_runs: Sequence[Record], convergence_runs: Sequence[Record], path: PathArg = None) -> Figure:
+def fig7(distance_runs: Sequence[Record], convergence_runs: Sequence[Record], d: float, path: PathArg = None) -> Figure:
     """The paper's Fig 7: the reward during learning, mean over learners:
     the trials' rewards (thin, each run padded with its last) and the
     noise-free reward of the current means (thick, convergence-stopped
     runs), with the mean trials of the distance stop (a) and of the
-    convergence stop (b)."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    convergence stop (b). Right: the dynamical-system test of the
+    convergence-stopped runs' means at every update (each run a line; the
+    success distance ``d`` dashed)."""
+    fig, (ax, ax_ds) = plt.subplots(1, 2, figsize=(12, 4), gridspec_kw={"width_ratios": [3, 2]})
     conv = _padded_mean([r["rewards"] for r in convergence_runs])
     n = len(conv)
     means = np.mean([_evaluation_curve(r, n) for r in convergence_runs], axis=0)
@@ -258,6 +260,13 @@ def fig7(distance_runs: Sequence[Record], convergence_runs: Sequence[Record], pa
     ax.set_ylabel("reward (mean over runs)")
     ax.set_title(f"reward during learning; (a) {a:.0f}, (b) {b:.0f} mean trials")
     ax.legend()
+    for r in convergence_runs:
+        ax_ds.plot(r["evaluation_trials"], r["evaluation_ds_distances"], color="tab:blue", lw=0.7, alpha=0.6)
+    ax_ds.axhline(d, color="k", ls="--", lw=1)
+    ax_ds.set_yscale("log")
+    ax_ds.set_xlabel("trial")
+    ax_ds.set_ylabel("DS path's distance to the goal [rad]")
+    ax_ds.set_title("DS test of the means at every update (convergence stop)")
     fig.tight_layout()
     if path is not None:
         save_figure(fig, path)

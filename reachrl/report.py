@@ -246,6 +246,28 @@ def clearance(s: Summaries) -> str:
     return _table(["success rule", "solved", "median trials", "final DS path touches", "median clearance"], rows)
 
 
+def convergence(s: Summaries) -> str:
+    """The convergence stop with each weight of the dynamical-system term."""
+    rows = [
+        [
+            w + (" (the paper's reward)" if float(w) == 0 else ""),
+            f"{st['ds_within_d']}/{st['runs']}",
+            _n(st["median_trials"]),
+            f"{st['modulation_within_d']}/{st['runs']}",
+            f"{st['median_ds_distance']:.3f} rad",
+        ]
+        for w, st in s["convergence"]["weights"].items()
+    ]
+    header = [
+        "DS term weight w",
+        "DS path within d at the stop",
+        "median trials at the stop",
+        "modulation within d",
+        "median DS distance",
+    ]
+    return _table(header, rows)
+
+
 #: Every generated table, by the name its markers use.
 TABLES: dict[str, Callable[[Summaries], str]] = {
     "overview": overview,
@@ -259,6 +281,7 @@ TABLES: dict[str, Callable[[Summaries], str]] = {
     "fig15": fig15,
     "fig13": fig13,
     "clearance": clearance,
+    "convergence": convergence,
 }
 
 _MARK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report:(?P=name) -->)", re.S)

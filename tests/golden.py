@@ -38,7 +38,8 @@ def cases() -> list[tuple[str, reachrl.Task, reachrl.NACConfig, int, int]]:
         out.append((f"box ds+rl learner {i}", box, base, 0, i))
     for i in range(2):
         out.append((f"box rl learner {i}", box, base.replace(mode="rl", max_trials=1500), 0, i))
-    out.append(("box convergence", box, base.replace(stop="convergence", max_trials=1200), 7, 0))
+    # the paper's reward with the convergence stop (the default before the DS term)
+    out.append(("box convergence", box, base.replace(stop="convergence", max_trials=1200, ds_weight=0.0), 7, 0))
     out.append(("box step exploration", box, base.replace(exploration="step", max_trials=400), 1, 0))
     out.append(("box plain step", box, base.replace(step="plain", alpha_learn=0.05, max_trials=400), 1, 0))
     out.append(("box joint critic", box, base.replace(critic="joint", max_trials=800), 2, 0))

@@ -88,6 +88,26 @@ pub struct NacConfig {
     /// step and to keep at least this many metres from every obstacle (off:
     /// None, the paper's rule).
     pub clearance: Option<f64>,
+    /// Weight `w` of a reward term `-w * c ||xs_T - xg||` (c the task's
+    /// distance weight) for the dynamical-system rollout of each trial's
+    /// command, and of the means' noise-free evaluation. None: 0 with the
+    /// distance stop (the paper's reward), [`CONVERGENCE_DS_WEIGHT`] with the
+    /// convergence stop, which otherwise optimises the modulation alone and
+    /// loses the reproduction.
+    pub ds_weight: Option<f64>,
+}
+
+/// The dynamical-system term's weight with the convergence stop.
+pub const CONVERGENCE_DS_WEIGHT: f64 = 1.0;
+
+impl NacConfig {
+    /// The weight of the dynamical-system term this configuration uses.
+    pub fn ds_weight(&self) -> f64 {
+        self.ds_weight.unwrap_or(match self.stop {
+            Stop::Distance => 0.0,
+            Stop::Convergence => CONVERGENCE_DS_WEIGHT,
+        })
+    }
 }
 
 impl Default for NacConfig {
@@ -111,6 +131,7 @@ impl Default for NacConfig {
             epsilon_r: 5.0,
             hand_tolerance: None,
             clearance: None,
+            ds_weight: None,
         }
     }
 }
@@ -146,6 +167,11 @@ impl NacConfig {
                 return Err(invalid(format!(
                     "hand_tolerance must be positive and finite (metres), got {t}"
                 )));
+            }
+        }
+        if let Some(w) = self.ds_weight {
+            if !(w.is_finite() && (0.0..=1e3).contains(&w)) {
+                return Err(invalid(format!("ds_weight must lie in [0, 1000], got {w}")));
             }
         }
         if let Some(c) = self.clearance {

@@ -207,13 +207,32 @@ impl<'a> Learner<'a> {
     /// rollout of `m` scored by eq 16/33 (the paper's r_q(xi^s) of its
     /// convergence criterion). Call right after [`Self::success_test`]: in
     /// `rl` mode that test already rolled this trajectory out.
-    fn evaluate(&mut self) -> f64 {
-        match self.cfg.mode {
-            LearnMode::Rl => self.reward(Command::Means, Record::Test),
-            LearnMode::DsRl => {
-                self.rollout(Mode::Modulation, Command::Means, Record::Trial);
-                self.reward(Command::Means, Record::Trial)
+    /// Also returns the dynamical system's distance to the goal with the
+    /// means (the DS test), recorded at every evaluation.
+    fn evaluate(&mut self) -> (f64, f64) {
+        let goal = &self.task.goal;
+        let (r, ds) = match self.cfg.mode {
+            LearnMode::Rl => {
+                let r = self.reward(Command::Means, Record::Test);
+                self.rollout(Mode::Ds, Command::Means, Record::Trial);
+                (r, self.traj.final_distance(goal))
             }
+            LearnMode::DsRl => {
+                let ds = self.test_traj.final_distance(goal);
+                self.rollout(Mode::Modulation, Command::Means, Record::Trial);
+                (self.reward(Command::Means, Record::Trial), ds)
+            }
+        };
+        (self.with_ds_term(r, ds), ds)
+    }
+
+    /// `r` with the dynamical-system term of distance `ds` (when weighted).
+    fn with_ds_term(&self, r: f64, ds: f64) -> f64 {
+        let w = self.cfg.ds_weight();
+        if w > 0.0 {
+            r - w * self.task.reward.distance_weight() * ds
+        } else {
+            r
         }
     }
 
@@ -223,7 +242,12 @@ impl<'a> Learner<'a> {
         let b = &*self.task.basis;
         self.noise.draw(b, &self.m, &mut self.r_cmd, normal);
         self.rollout(Mode::Modulation, Command::Noisy, Record::Trial);
-        let r = self.reward(Command::Noisy, Record::Trial);
+        let mut r = self.reward(Command::Noisy, Record::Trial);
+        if self.cfg.ds_weight() > 0.0 {
+            // the success test rolls its own path into the test record later
+            self.rollout(Mode::Ds, Command::Noisy, Record::Test);
+            r = self.with_ds_term(r, self.test_traj.final_distance(&self.task.goal));
+        }
         for cr in &mut self.critics {
             cr.fill_basis(&self.noise, b, self.cfg.gamma_d);
         }
@@ -309,14 +333,16 @@ impl<'a> Learner<'a> {
         let mut log = Log {
             rewards: Vec::with_capacity(cfg.max_trials.min(100_000)),
             evaluations: Vec::new(),
+            evaluation_ds_distances: Vec::new(),
             trials: 1,
             updates: 0,
             cancelled: false,
         };
         // Trial 1: the demonstrated means, no noise.
         let mut success = self.success_test();
-        log.rewards.push(self.evaluate());
-        log.evaluations.push((1, log.rewards[0]));
+        let (r1, ds1) = self.evaluate();
+        log.rewards.push(r1);
+        log.record(1, r1, ds1);
         progress.fetch_add(1, Ordering::Relaxed);
         let stop_on_success = cfg.stop == Stop::Distance;
         if !(success && stop_on_success) {
@@ -338,11 +364,13 @@ impl<'a> Learner<'a> {
                 self.task.basis.modulation_into(&self.theta, &mut self.m);
                 success = self.success_test();
                 if success && stop_on_success {
-                    log.evaluations.push((trial, self.evaluate()));
+                    let (r, ds) = self.evaluate();
+                    log.record(trial, r, ds);
                     break;
                 }
                 if cfg.stop == Stop::Convergence {
-                    log.evaluations.push((trial, self.evaluate()));
+                    let (r, ds) = self.evaluate();
+                    log.record(trial, r, ds);
                     if converged(&log.evaluations, cfg.h_r, cfg.epsilon_r) {
                         break;
                     }
@@ -370,6 +398,7 @@ impl<'a> Learner<'a> {
             updates: log.updates,
             rewards: log.rewards,
             evaluations: log.evaluations,
+            evaluation_ds_distances: log.evaluation_ds_distances,
             means: self.theta.clone(),
             ds_distance: ds_trajectory.final_distance(goal),
             modulation_distance: modulation_trajectory.final_distance(goal),
@@ -389,9 +418,18 @@ impl<'a> Learner<'a> {
 struct Log {
     rewards: Vec<f64>,
     evaluations: Vec<(usize, f64)>,
+    evaluation_ds_distances: Vec<f64>,
     trials: usize,
     updates: usize,
     cancelled: bool,
+}
+
+impl Log {
+    /// An evaluation of the means: its trial, reward and DS test distance.
+    fn record(&mut self, trial: usize, reward: f64, ds_distance: f64) {
+        self.evaluations.push((trial, reward));
+        self.evaluation_ds_distances.push(ds_distance);
+    }
 }
 
 /// The reward-convergence criterion: the mean `|R_u - R_{u-tau}|` over

@@ -19,7 +19,9 @@ mod result;
 mod task;
 
 pub use basis::ModulationBasis;
-pub use config::{CriticKind, Exploration, LearnMode, NacConfig, StepRule, Stop};
+pub use config::{
+    CriticKind, Exploration, LearnMode, NacConfig, StepRule, Stop, CONVERGENCE_DS_WEIGHT,
+};
 pub use exploration::trial_seed;
 pub use learner::{learn, Learner, Probe};
 pub use result::LearningResult;

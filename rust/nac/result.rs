@@ -15,6 +15,9 @@ pub struct LearningResult {
     /// (trial, noise-free reward of the means) at trial 1 and, with the
     /// convergence stop, after every update (also at a distance stop's success).
     pub evaluations: Vec<(usize, f64)>,
+    /// The dynamical system's distance to the goal with the means at each
+    /// evaluation (the DS test of the paper's whole system).
+    pub evaluation_ds_distances: Vec<f64>,
     /// Final means `theta` (K x s, row-major).
     pub means: Vec<f64>,
     /// Final rollouts of the current means: dynamical system and modulation only.

@@ -51,6 +51,14 @@ impl Reward {
         matches!(self, Reward::Forbidden { .. })
     }
 
+    /// The weight of the distance-to-goal term: c2 for eq 16, c3 for eq 33.
+    pub fn distance_weight(&self) -> f64 {
+        match *self {
+            Reward::Reach { c2, .. } => c2,
+            Reward::Forbidden { c3, .. } => c3,
+        }
+    }
+
     /// The reward of `kind` with weights `[c1, c2, c3]` (`reach` ignores c3).
     pub fn of_kind(kind: RewardKind, [c1, c2, c3]: [f64; 3]) -> Self {
         match kind {

@@ -81,6 +81,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("epsilon_r", n.epsilon_r)?;
     nac.set_item("hand_tolerance", n.hand_tolerance)?;
     nac.set_item("clearance", n.clearance)?;
+    nac.set_item("ds_weight", n.ds_weight)?;
     out.set_item("nac", nac)?;
 
     let p = DsParams::default();
@@ -116,6 +117,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let bounds = PyDict::new(py);
     bounds.set_item("reward_weight", crate::nac::MAX_WEIGHT)?;
     bounds.set_item("min_size", crate::collision::MIN_SIZE)?;
+    bounds.set_item("convergence_ds_weight", crate::nac::CONVERGENCE_DS_WEIGHT)?;
     out.set_item("bounds", bounds)?;
     Ok(out)
 }

@@ -24,7 +24,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -46,6 +46,7 @@ impl PyNacConfig {
         epsilon_r: f64,
         hand_tolerance: Option<f64>,
         clearance: Option<f64>,
+        ds_weight: Option<f64>,
     ) -> PyResult<Self> {
         let cfg = NacConfig {
             exploration: choice(exploration)?,
@@ -66,6 +67,7 @@ impl PyNacConfig {
             epsilon_r,
             hand_tolerance,
             clearance,
+            ds_weight,
         };
         cfg.validate().map_err(to_py)?;
         Ok(Self {
@@ -234,6 +236,10 @@ impl PyLearningResult {
     #[getter]
     fn evaluation_rewards<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.evaluations.iter().map(|e| e.1).collect())
+    }
+    #[getter]
+    fn evaluation_ds_distances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.evaluation_ds_distances.clone())
     }
     #[getter]
     fn means<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
