@@ -164,3 +164,24 @@ def test_pairs_touching_at_the_start_are_left_untested():
     # a rollout that starts folded may unfold: the pair touching at the start is not a collision
     traj = reachrl.DynamicalSystem(robot=guarded).rollout(folded, np.zeros(3), robot=guarded, scene=Scene())
     assert traj.final_distance < 0.05
+
+
+def test_a_learner_leaves_the_pairs_touching_at_its_start_untested():
+    guarded = Robot.from_urdf_string(FOLDING_ARM, self_collision=True)
+    ds = reachrl.DynamicalSystem(robot=guarded)
+    n = ds.n_samples
+    basis = reachrl.ModulationBasis(
+        ds.times,
+        np.ones((n, 1)),
+        np.zeros((n, 1, 3)),
+        np.tile(np.eye(3) * 0.01, (n, 1, 1)),
+        np.zeros((1, 3)),
+        np.eye(3)[None] * 0.01,
+    )
+    folded = np.array([0.0, 2.6, 2.6])
+    task = reachrl.Task(basis, folded, np.zeros(3), ds, guarded, Scene())
+    res = reachrl.learn(task, reachrl.NACConfig(max_trials=5), seed=0)
+    assert res.success and res.trials == 1  # it unfolds at once, nothing blocks it
+    # each rollout of a batch has its own start's exemptions (the last start is straight)
+    _, blocked = ds.rollout_many(np.stack([folded, np.zeros(3)]), np.zeros(3), robot=guarded, scene=Scene())
+    assert not blocked[0].any()

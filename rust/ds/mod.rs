@@ -297,6 +297,9 @@ impl DynamicalSystem {
         let mut ws = Workspace::new(s);
         let mut traj = Trajectory::new(n, s);
         for i in 0..m {
+            // Validated above; called again so that what a start sets up (the
+            // self pairs touching there) belongs to this rollout.
+            obstruction.check_start(reach(i).start)?;
             self.rollout_into(reach(i), obstruction, &mut ws, &mut traj);
             positions[i * n * s..(i + 1) * n * s].copy_from_slice(&traj.positions);
             blocked[i * (n - 1)..(i + 1) * (n - 1)].copy_from_slice(&traj.blocked);

@@ -31,7 +31,7 @@ use super::critic::Critic;
 use super::exploration::{trial_seed, ExplorationNoise};
 use super::result::LearningResult;
 use super::task::{Task, TaskScene};
-use crate::ds::{Mode, Trajectory, Workspace};
+use crate::ds::{Mode, Obstruction, Trajectory, Workspace};
 use crate::error::{invalid, Error};
 
 /// Which command a rollout executes.
@@ -115,6 +115,9 @@ impl<'a> Learner<'a> {
             .collect::<Vec<_>>();
         let pmax = critics.iter().map(|c| c.n_params()).max().unwrap_or(1);
         let mut scene = task.scene_checker();
+        // Validated with the task; called on this checker so that what the
+        // start sets up (the self pairs touching there) holds for its rollouts.
+        scene.check_start(&task.start)?;
         let goal_hand = scene.hand_point(&task.goal);
         let mut learner = Self {
             task,
