@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from reachrl import GMR, Box, Demonstrations, DynamicalSystem, Robot, Scene, Task
+from reachrl import GMR, Box, Demonstrations, DynamicalSystem, ModulationBasis, Robot, Scene, Task
 
 
 def blocked_reach_task(plate_at: float = 0.4) -> Task:
@@ -47,3 +47,11 @@ def make_demos(rng, n=8, s=3):
         bump = np.sin(np.pi * tau)[:, None] * np.array([0.3, 0.2, -0.1])[:s]
         demos.append(start + np.outer(shape, goal - start) + bump)
     return Demonstrations(demos, dt=0.02)
+
+
+def still_basis(ds: DynamicalSystem, variance: float = 0.01) -> ModulationBasis:
+    """One GMM component and no modulation for ``ds``: a task whose unlearned
+    movement is the attractor's alone."""
+    n, s = ds.n_samples, ds.dof
+    cov = np.eye(s) * variance
+    return ModulationBasis(ds.times, np.ones((n, 1)), np.zeros((n, 1, s)), np.tile(cov, (n, 1, 1)), np.zeros((1, s)), cov[None])

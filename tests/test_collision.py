@@ -4,6 +4,7 @@ and rollouts blocked by a wall against the NumPy reference."""
 import numpy as np
 import pytest
 import reference as ref
+from problems import still_basis
 
 import reachrl
 from reachrl import Box, Capsule, Cylinder, Robot, Scene, Sphere
@@ -169,15 +170,7 @@ def test_pairs_touching_at_the_start_are_left_untested():
 def test_a_learner_leaves_the_pairs_touching_at_its_start_untested():
     guarded = Robot.from_urdf_string(FOLDING_ARM, self_collision=True)
     ds = reachrl.DynamicalSystem(robot=guarded)
-    n = ds.n_samples
-    basis = reachrl.ModulationBasis(
-        ds.times,
-        np.ones((n, 1)),
-        np.zeros((n, 1, 3)),
-        np.tile(np.eye(3) * 0.01, (n, 1, 1)),
-        np.zeros((1, 3)),
-        np.eye(3)[None] * 0.01,
-    )
+    basis = still_basis(ds)
     folded = np.array([0.0, 2.6, 2.6])
     task = reachrl.Task(basis, folded, np.zeros(3), ds, guarded, Scene())
     res = reachrl.learn(task, reachrl.NACConfig(max_trials=5), seed=0)

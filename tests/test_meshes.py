@@ -11,6 +11,7 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 import pytest
+from problems import still_basis
 
 import reachrl
 from reachrl import Box, NACConfig, Robot, Scene, Sphere, URDFError
@@ -138,16 +139,8 @@ def test_obstacles_with_no_collision_geometry_are_refused():
     iiwa = Robot.from_urdf(DATA / "kuka_iiwa/model.urdf", ignore_meshes=True)
     assert iiwa.collision_links == [] and "lbr_iiwa_link_1" in iiwa.ignored_mesh_links
     ds = reachrl.DynamicalSystem(robot=iiwa)
-    n = ds.n_samples
     # one component, no modulation: the refusal comes before any learning
-    basis = reachrl.ModulationBasis(
-        ds.times,
-        np.ones((n, 1)),
-        np.zeros((n, 1, 7)),
-        np.tile(np.eye(7) * 0.01, (n, 1, 1)),
-        np.zeros((1, 7)),
-        np.eye(7)[None] * 0.01,
-    )
+    basis = still_basis(ds)
     wall = Scene([Box([0.5, 0.0, 0.5], [0.1, 0.1, 0.1])])
     task = reachrl.Task(basis, np.zeros(7), np.full(7, 0.1), ds, iiwa, wall)
     with pytest.raises(ValueError, match="no collision geometry .*mesh links ignored: lbr_iiwa_link"):
