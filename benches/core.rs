@@ -151,6 +151,7 @@ fn nac(c: &mut Criterion) {
     let cfg = NacConfig {
         d: 1e-9,
         max_trials: 1001,
+        sigma_min: Some(0.0), // the box task explores with the demonstrations' spread alone
         ..NacConfig::default()
     };
     let (p, stop) = (AtomicU64::new(0), AtomicBool::new(false));

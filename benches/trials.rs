@@ -23,6 +23,7 @@ fn main() {
     let cfg = NacConfig {
         d: 1e-9,
         max_trials: 1001,
+        sigma_min: Some(0.0), // the box task explores with the demonstrations' spread alone
         ..NacConfig::default()
     };
     let clock = Instant::now();

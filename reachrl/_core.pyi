@@ -151,6 +151,7 @@ class NacConfig:
         mode: Literal["ds+rl", "rl"],
         stop: Literal["distance", "convergence"],
         sigma_scale: float,
+        sigma_min: float | None,
         alpha_learn: float,
         step_decay: float,
         beta_f: float,

@@ -147,17 +147,28 @@ class Config:
 SECTIONS = {"demonstrations": DemoConfig, "ds": DSConfig, "experiment": ExperimentConfig}
 
 
-def _nac(data: dict[str, Any], base: NACConfig) -> NACConfig:
+#: Success tests that can be switched off: None in Python, ``false`` in TOML (which has no null).
+OPTIONAL_NAC = ("hand_tolerance", "clearance")
+
+
+def _nac(data: dict[str, Any], base: NACConfig, section: str = "nac") -> NACConfig:
     if not isinstance(data, dict):
-        raise ConfigError("[nac] must be a table")
+        raise ConfigError(f"[{section}] must be a table")
     known = {f.name for f in fields(NACConfig)}
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ConfigError(f"[nac] unknown key(s) {unknown}; known keys: {sorted(known)}")
+        raise ConfigError(f"[{section}] unknown key(s) {unknown}; known keys: {sorted(known)}")
+    data = dict(data)
+    for name, value in data.items():
+        if value is False and name in OPTIONAL_NAC:
+            data[name] = None
+        elif isinstance(value, bool):
+            what = "a number or false (off)" if name in OPTIONAL_NAC else "not a boolean"
+            raise ConfigError(f"[{section}] {name} must be {what}, got {value!r}")
     try:
         return replace(base, **data)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"[nac] {exc}") from None
+        raise ConfigError(f"[{section}] {exc}") from None
 
 
 def merge(base: Config, data: dict[str, Any]) -> Config:

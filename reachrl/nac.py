@@ -47,7 +47,7 @@ class NACConfig:
     Attributes
     ----------
     exploration : {"episode", "step"}
-        ``episode``: one draw ``eps_k ~ N(0, sigma_scale^2 S_k)`` per component
+        ``episode``: one draw ``eps_k ~ N(0, sigma_scale^2 S_k + sigma_min^2 I)`` per component
         for the whole trial (default). ``step``: eq 15 literally, white noise
         ``N(0, sigma_scale^2 Sigma(t))`` at every step (kept for comparison:
         it does not find ways around obstacles).
@@ -66,6 +66,14 @@ class NACConfig:
         (mean ``|R_q - R_{q-tau}|`` over ``tau = 1..h_r`` below ``epsilon_r``).
     sigma_scale : float
         Scale of the exploration covariance (default 1).
+    sigma_min : float or None
+        Floor of the exploration, rad/s (m/s for a prismatic joint): each
+        exploration covariance becomes ``sigma_scale^2 S + sigma_min^2 I``,
+        so a robot whose demonstrations barely vary still explores. 0 is the
+        paper's exploration, the demonstrations' spread alone (the paper's
+        two tasks set it). None (default): 0.1 in ``ds+rl`` mode, 0 in ``rl``
+        mode, where the modulation alone must land within ``d`` and the
+        floor's noise keeps it from settling.
     alpha_learn : float
         Actor step (default 8): exploration standard deviations (fisher) or a
         plain learning rate.
@@ -102,14 +110,16 @@ class NACConfig:
     clearance : float or None
         With a robot, success also needs the tested path to have no blocked
         step and to keep at least this many metres from every obstacle, so
-        the arm never slides along one (None: off, the paper's rule).
+        the arm never slides along one (default 0: no blocked step; None:
+        off, the paper's rule, which accepts a path that slides along an
+        obstacle).
     c1, c2, c3 : float or None
         Reward weights (eq 16: c1, c2; eq 33: c1, c2, c3); None takes the task
         kind's default (reach: 1, 100; forbidden: 1, 1000, 1000).
     c4 : float
         Weight of a reward term beyond the paper, ``-c4`` per blocked step of
         the trial's rollout: it steers the learner away from paths that slide
-        along an obstacle (default 0, off).
+        along an obstacle (default 10; 0 is the paper's reward).
     """
 
     exploration: ExplorationKind = _NAC["exploration"]
@@ -118,6 +128,7 @@ class NACConfig:
     mode: LearnMode = _NAC["mode"]
     stop: StopRule = _NAC["stop"]
     sigma_scale: float = _NAC["sigma_scale"]
+    sigma_min: float | None = _NAC["sigma_min"]
     alpha_learn: float = _NAC["alpha_learn"]
     step_decay: float = _NAC["step_decay"]
     beta_f: float = _NAC["beta_f"]
@@ -134,7 +145,7 @@ class NACConfig:
     c1: float | None = None
     c2: float | None = None
     c3: float | None = None
-    c4: float = 0.0
+    c4: float = _NAC["c4"]
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -145,7 +156,7 @@ class NACConfig:
             elif f.name in _INTEGER_FIELDS:
                 if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
                     raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
-            elif f.name in ("hand_tolerance", "clearance", "ds_weight"):
+            elif f.name in ("hand_tolerance", "clearance", "ds_weight", "sigma_min"):
                 if v is not None and not _is_number(v):
                     raise ValueError(f"NACConfig.{f.name} must be a number of metres or None, got {v!r}")
             elif f.name in ("c1", "c2", "c3", "c4"):
@@ -202,6 +213,7 @@ class NACConfig:
             mode=self.mode,
             stop=self.stop,
             sigma_scale=float(self.sigma_scale),
+            sigma_min=None if self.sigma_min is None else float(self.sigma_min),
             alpha_learn=float(self.alpha_learn),
             step_decay=float(self.step_decay),
             beta_f=float(self.beta_f),

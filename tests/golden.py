@@ -32,7 +32,8 @@ def cases() -> list[tuple[str, reachrl.Task, reachrl.NACConfig, int, int]]:
     box = tasks.box_task()
     chess_right = tasks.chess_task(tasks.chess_starts()[20])
     low = tasks.box_task(tasks.box_starts()[0])
-    base = reachrl.NACConfig()
+    # the paper's exploration, success and reward, as the paper's tasks set them
+    base = reachrl.NACConfig(sigma_min=0.0, clearance=None, c4=0.0)
     out = []
     for i in range(4):
         out.append((f"box ds+rl learner {i}", box, base, 0, i))

@@ -120,8 +120,10 @@ def nac_trial(
     ds_args: dict,
     exploration: str = "episode",
     sigma_scale: float = 1.0,
+    sigma_min: float = 0.0,
     gamma_d: float = 1.0,
     weights=(1.0, 100.0, 0.0),
+    contact_weight: float = 0.0,
     reward: str = "reach",
     blocks=None,
     in_forbidden=None,
@@ -135,21 +137,21 @@ def nac_trial(
     z = np.asarray(normals, dtype=float)
     if exploration == "episode":
         eps = np.empty((K, s))
+        expl = [sigma_scale**2 * component_cov[k] + sigma_min**2 * np.eye(s) for k in range(K)]
         for k in range(K):
-            L = sigma_scale * np.linalg.cholesky(component_cov[k])
-            eps[k] = L @ z[k * s : (k + 1) * s]
+            eps[k] = np.linalg.cholesky(expl[k]) @ z[k * s : (k + 1) * s]
         cmd = m + h @ eps
         phis = []
         for k in range(K):
-            S_expl = sigma_scale**2 * component_cov[k]
+            S_expl = expl[k]
             phis.append(np.concatenate([[1.0], np.linalg.solve(S_expl, eps[k])]))
     else:
         eps = np.empty((N, s))
         score = np.empty((N, s))
         for n in range(N):
-            L = sigma_scale * np.linalg.cholesky(sigma[n])
-            eps[n] = L @ z[n * s : (n + 1) * s]
-            score[n] = np.linalg.solve(sigma_scale**2 * sigma[n], eps[n])
+            expl = sigma_scale**2 * sigma[n] + sigma_min**2 * np.eye(s)
+            eps[n] = np.linalg.cholesky(expl) @ z[n * s : (n + 1) * s]
+            score[n] = np.linalg.solve(expl, eps[n])
         cmd = m + eps
         phis = []
         for k in range(K):
@@ -157,7 +159,7 @@ def nac_trial(
             for n in range(N - 1):
                 phi += gamma_d**n * np.concatenate([[1.0], h[n, k] * score[n]])
             phis.append(phi)
-    pos, _, _ = rollout(start, goal, cmd, mode="modulation", blocks=blocks, **ds_args)
+    pos, _, blocked = rollout(start, goal, cmd, mode="modulation", blocks=blocks, **ds_args)
     similarity = sum(np.linalg.norm(cmd[n] - m1[n]) for n in range(N - 1))
     dist = np.linalg.norm(pos[-1] - goal)
     c1, c2, c3 = weights
@@ -166,4 +168,5 @@ def nac_trial(
     else:
         inside = sum(bool(in_forbidden(q)) for q in pos)
         R = -c1 * similarity - c2 * inside - c3 * dist
+    R -= contact_weight * np.count_nonzero(blocked)  # the contact term, beyond the paper
     return cmd, R, phis

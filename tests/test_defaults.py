@@ -20,7 +20,7 @@ OPTIONS = _core.options()
 
 
 def test_learner_defaults_are_the_cores():
-    python = {f.name: f.default for f in fields(reachrl.NACConfig) if f.name not in ("c1", "c2", "c3", "c4")}
+    python = {f.name: f.default for f in fields(reachrl.NACConfig) if f.name not in ("c1", "c2", "c3")}
     assert python == CORE["nac"]
 
 
@@ -84,6 +84,7 @@ def test_shipped_toml_files_hold_only_what_a_task_changes(task):
             continue
         defaults = getattr(base, section)
         for key, value in table.items():
+            value = None if value is False else value  # false switches a success test off
             assert getattr(defaults, key) != value, f"[{section}] {key} = {value!r} repeats the default"
     assert default_config(task).task == task
 

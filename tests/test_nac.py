@@ -16,10 +16,10 @@ def ds_args(task):
 
 
 @pytest.mark.parametrize("exploration", ["episode", "step"])
-@pytest.mark.parametrize("scale", [1.0, 0.7])
-def test_one_trial_matches_the_numpy_reference(blocked_reach, exploration, scale):
+@pytest.mark.parametrize(("scale", "floor", "c4"), [(1.0, 0.0, 0.0), (0.7, 0.0, 0.0), (1.0, 0.1, 10.0), (0.7, 0.3, 2.5)])
+def test_one_trial_matches_the_numpy_reference(blocked_reach, exploration, scale, floor, c4):
     task = blocked_reach
-    cfg = NACConfig(exploration=exploration, sigma_scale=scale)
+    cfg = NACConfig(exploration=exploration, sigma_scale=scale, sigma_min=floor, c4=c4)
     b = task.basis
     N, K = b.h.shape
     s = b.mu.shape[1]
@@ -42,6 +42,8 @@ def test_one_trial_matches_the_numpy_reference(blocked_reach, exploration, scale
             ds_args(task),
             exploration=exploration,
             sigma_scale=scale,
+            sigma_min=floor,
+            contact_weight=c4,
             blocks=blocks,
         )
         np.testing.assert_allclose(cmd, cmd_ref, atol=1e-9)
@@ -59,7 +61,7 @@ def test_forbidden_reward_matches_the_reference(blocked_reach):
     hand0 = t.robot.hand_position(t.rollout(mode="modulation").positions)
     zone = Box(hand0[30], [0.04, 0.04, 0.04], name="zone")
     task = Task(t.basis, t.start, t.goal, t.ds, t.robot, Scene(t.scene.obstacles, [zone]), reward="forbidden")
-    cfg = NACConfig(c1=1.0, c2=1000.0, c3=1000.0)
+    cfg = NACConfig(c1=1.0, c2=1000.0, c3=1000.0, sigma_min=0.1)
     rng = np.random.default_rng(1)
     K, s = t.basis.mu.shape
     for _ in range(4):
@@ -75,7 +77,9 @@ def test_forbidden_reward_matches_the_reference(blocked_reach):
             t.start,
             t.goal,
             ds_args(t),
+            sigma_min=0.1,
             weights=(1.0, 1000.0, 1000.0),
+            contact_weight=cfg.c4,
             reward="forbidden",
             blocks=lambda q: t.robot.in_collision(q, t.scene),
             in_forbidden=lambda q: task.scene.in_forbidden(t.robot.hand_position(q)),
@@ -119,6 +123,8 @@ def test_bad_configs_raise_value_errors(blocked_reach):
         dict(alpha_learn=-1.0),
         dict(h=0),
         dict(sigma_scale=0.0),
+        dict(sigma_min=-0.1),
+        dict(sigma_min=float("nan")),
         dict(beta_f=0.0),
         dict(beta_f=1.5),
         dict(exploration="white"),

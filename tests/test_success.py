@@ -20,7 +20,8 @@ def test_final_paths_report_their_clearance(blocked_reach):
 
 
 def test_a_clearance_forbids_paths_that_slide_along_the_obstacle(blocked_reach):
-    plain = learn_many(blocked_reach, NACConfig(max_trials=2000), runs=4, progress=False)
+    paper = NACConfig(max_trials=2000, sigma_min=0.0, clearance=None, c4=0.0)
+    plain = learn_many(blocked_reach, paper, runs=4, progress=False)
     assert any(r.ds_trajectory.blocked.any() for r in plain if r.success)  # the paper's rule allows sliding
     cfg = NACConfig(max_trials=2000, clearance=0.005, c4=10.0)
     clear = learn_many(blocked_reach, cfg, runs=4, progress=False)
@@ -43,7 +44,7 @@ def test_a_hand_tolerance_is_met_in_metres(blocked_reach):
 def test_the_contact_term_costs_c4_per_blocked_step(blocked_reach):
     t = blocked_reach
     K, s = t.basis.mu.shape
-    base, contact = NACConfig(), NACConfig(c4=10.0)
+    base, contact = NACConfig(c4=0.0), NACConfig(c4=10.0)
     hits = 0
     for seed in range(6):
         normals = np.random.default_rng(seed).normal(size=K * s) * 0.3  # near the demonstrated path, into the plate
@@ -53,6 +54,13 @@ def test_the_contact_term_costs_c4_per_blocked_step(blocked_reach):
         hits += blocked > 0
         assert r1 == pytest.approx(r0 - 10.0 * blocked, abs=1e-9)
     assert hits > 0
+
+
+def test_the_defaults_learn_paths_that_never_touch(blocked_reach):
+    results = learn_many(blocked_reach, NACConfig(max_trials=2000), runs=4, progress=False)
+    assert all(r.success for r in results)
+    for r in results:
+        assert not r.ds_trajectory.blocked.any() and r.ds_clearance > 0.0
 
 
 def test_bad_success_options_are_refused(blocked_reach):

@@ -61,6 +61,14 @@ pub struct NacConfig {
     pub stop: Stop,
     /// Scale of the exploration covariance.
     pub sigma_scale: f64,
+    /// Floor of the exploration: every exploration covariance becomes
+    /// `sigma_scale^2 S + sigma_min^2 I` (rad/s for revolute joints), so
+    /// demonstrations that barely vary still explore. 0: the paper's
+    /// exploration, the demonstrations' spread alone. None:
+    /// [`DEFAULT_SIGMA_MIN`] in `ds+rl` mode, 0 in `rl` mode, where the
+    /// modulation alone must land within `d` and a floor's noise on the
+    /// last components keeps it from settling.
+    pub sigma_min: Option<f64>,
     /// Actor step: exploration standard deviations (fisher) or a plain rate.
     pub alpha_learn: f64,
     /// Update count over which the fisher step halves; infinity for a constant step.
@@ -85,8 +93,8 @@ pub struct NacConfig {
     /// of the goal configuration's hand (off: None).
     pub hand_tolerance: Option<f64>,
     /// With a robot: success also needs the tested path to have no blocked
-    /// step and to keep at least this many metres from every obstacle (off:
-    /// None, the paper's rule).
+    /// step and to keep at least this many metres from every obstacle
+    /// (default 0: a path that never touches; off: None, the paper's rule).
     pub clearance: Option<f64>,
     /// Weight `w` of a reward term `-w * c ||xs_T - xg||` (c the task's
     /// distance weight) for the dynamical-system rollout of each trial's
@@ -97,10 +105,26 @@ pub struct NacConfig {
     pub ds_weight: Option<f64>,
 }
 
+/// The exploration floor (rad/s) in `ds+rl` mode. The paper's experiments
+/// set 0: their demonstrations vary enough (0.06-0.12 rad/s) to explore alone.
+pub const DEFAULT_SIGMA_MIN: f64 = 0.1;
+
+/// The largest floor: beyond 100 rad/s exploration is no longer a
+/// perturbation of a reaching movement.
+pub const MAX_SIGMA_MIN: f64 = 100.0;
+
 /// The dynamical-system term's weight with the convergence stop.
 pub const CONVERGENCE_DS_WEIGHT: f64 = 1.0;
 
 impl NacConfig {
+    /// The exploration floor this configuration uses.
+    pub fn sigma_min(&self) -> f64 {
+        self.sigma_min.unwrap_or(match self.mode {
+            LearnMode::DsRl => DEFAULT_SIGMA_MIN,
+            LearnMode::Rl => 0.0,
+        })
+    }
+
     /// The weight of the dynamical-system term this configuration uses.
     pub fn ds_weight(&self) -> f64 {
         self.ds_weight.unwrap_or(match self.stop {
@@ -119,6 +143,7 @@ impl Default for NacConfig {
             mode: LearnMode::DsRl,
             stop: Stop::Distance,
             sigma_scale: 1.0,
+            sigma_min: None,
             alpha_learn: 8.0,
             step_decay: 100.0,
             beta_f: 0.01,
@@ -130,7 +155,7 @@ impl Default for NacConfig {
             h_r: 20,
             epsilon_r: 5.0,
             hand_tolerance: None,
-            clearance: None,
+            clearance: Some(0.0),
             ds_weight: None,
         }
     }
@@ -161,6 +186,12 @@ impl NacConfig {
             if !(v > 0.0 && v <= 1.0) {
                 return Err(invalid(format!("{name} must lie in (0, 1], got {v}")));
             }
+        }
+        let floor = self.sigma_min();
+        if !(floor.is_finite() && (0.0..=MAX_SIGMA_MIN).contains(&floor)) {
+            return Err(invalid(format!(
+                "sigma_min must lie in [0, {MAX_SIGMA_MIN}] (rad/s), got {floor}"
+            )));
         }
         if let Some(t) = self.hand_tolerance {
             if !(t.is_finite() && t > 0.0) {
@@ -220,6 +251,14 @@ mod tests {
                 ..ok.clone()
             },
             NacConfig { h: 0, ..ok.clone() },
+            NacConfig {
+                sigma_min: Some(-0.1),
+                ..ok.clone()
+            },
+            NacConfig {
+                sigma_min: Some(f64::NAN),
+                ..ok.clone()
+            },
             NacConfig {
                 max_trials: 0,
                 ..ok.clone()

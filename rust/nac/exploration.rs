@@ -1,16 +1,18 @@
 //! Exploration around the modulation (eq 15) and its score (eq 23-24).
 //!
-//! `episode` (the default) draws one `eps_k ~ N(0, sigma_scale^2 S_k)` per
-//! component for the whole trial, `S_k` the component's conditional velocity
-//! covariance, so the demonstrated variability shapes the exploration as the
-//! paper intends while the perturbation stays coherent over the movement:
+//! `episode` (the default) draws one `eps_k ~ N(0, S'_k)` per component for
+//! the whole trial, `S'_k = sigma_scale^2 S_k + sigma_min^2 I` with `S_k` the
+//! component's conditional velocity covariance, so the demonstrated
+//! variability shapes the exploration as the paper intends (`sigma_min = 0`)
+//! while the perturbation stays coherent over the movement; the floor
+//! `sigma_min` keeps demonstrations that barely vary from freezing it:
 //!
 //! ```text
 //! r[n] = sum_k h[n,k] (theta_k + eps_k + c[n,k])
 //! ```
 //!
 //! `step` is eq 15 literally, `r[n] = m[n] + eps[n]`, `eps[n] ~ N(0,
-//! sigma_scale^2 Sigma[n])`. The score of the Gaussian policy is
+//! sigma_scale^2 Sigma[n] + sigma_min^2 I)`. The score of the Gaussian policy is
 //! `S'^-1 eps` (S' the exploration covariance), which the critic's basis
 //! (eq 25) is built from.
 //!
@@ -49,6 +51,23 @@ pub(crate) fn cholesky_factor(block: &[f64], p: usize, what: &str) -> Result<DMa
         .ok_or_else(|| invalid(format!("{what} is not positive definite")))
 }
 
+/// Lower Cholesky factor of `scale^2 S + floor^2 I`: the exploration
+/// covariance with a floor in every direction.
+fn floored_factor(
+    block: &[f64],
+    p: usize,
+    scale: f64,
+    floor: f64,
+    what: &str,
+) -> Result<DMatrix<f64>, Error> {
+    let m = DMatrix::from_row_slice(p, p, block);
+    let cov =
+        (&m + m.transpose()) * (0.5 * scale * scale) + DMatrix::identity(p, p) * (floor * floor);
+    cov.cholesky()
+        .map(|c| c.l())
+        .ok_or_else(|| invalid(format!("{what} is not positive definite")))
+}
+
 /// The exploration of one learner: the covariance factors, this trial's
 /// noise and its score.
 pub(crate) struct ExplorationNoise {
@@ -75,9 +94,16 @@ impl ExplorationNoise {
         };
         let mut chol = vec![0.0; blocks * s * s];
         let mut inv = vec![0.0; blocks * s * s];
+        let floor = cfg.sigma_min();
         for blk in 0..blocks {
             let block = &src[blk * s * s..(blk + 1) * s * s];
-            let l = cholesky_factor(block, s, &format!("{what} {blk}"))? * cfg.sigma_scale;
+            let l = if floor > 0.0 {
+                floored_factor(block, s, cfg.sigma_scale, floor, &format!("{what} {blk}"))?
+            } else {
+                // The paper's exploration, computed as it always was, so its
+                // results stay bit for bit.
+                cholesky_factor(block, s, &format!("{what} {blk}"))? * cfg.sigma_scale
+            };
             let cov = &l * l.transpose();
             let covinv = cov
                 .clone()

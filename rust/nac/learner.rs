@@ -82,9 +82,11 @@ impl<'a> Learner<'a> {
     pub fn new(task: &'a Task, cfg: &'a NacConfig) -> Result<Self, Error> {
         cfg.validate()?;
         task.validate()?;
-        if task.arm.is_none() && (cfg.hand_tolerance.is_some() || cfg.clearance.is_some()) {
+        // Without a robot nothing blocks: the clearance test passes, but
+        // there is no hand to measure.
+        if task.arm.is_none() && cfg.hand_tolerance.is_some() {
             return Err(invalid(
-                "hand_tolerance and clearance test the arm, so the task needs a robot",
+                "hand_tolerance measures the hand, so the task needs a robot",
             ));
         }
         let b = &*task.basis;

@@ -21,11 +21,12 @@ mod task;
 pub use basis::ModulationBasis;
 pub use config::{
     CriticKind, Exploration, LearnMode, NacConfig, StepRule, Stop, CONVERGENCE_DS_WEIGHT,
+    DEFAULT_SIGMA_MIN, MAX_SIGMA_MIN,
 };
 pub use exploration::trial_seed;
 pub use learner::{learn, Learner, Probe};
 pub use result::LearningResult;
-pub use task::{Reward, Task, TaskScene, MAX_WEIGHT};
+pub use task::{Reward, Task, TaskScene, DEFAULT_CONTACT_WEIGHT, MAX_WEIGHT};
 
 #[cfg(test)]
 pub(crate) mod tests {

@@ -95,9 +95,15 @@ pub struct Task {
     pub reward: Reward,
     /// Weight of a reward term `-c4 * (blocked steps of the rollout)`, off
     /// (0) for the paper's experiments; it steers the learner to paths that
-    /// do not slide along an obstacle.
+    /// do not slide along an obstacle ([`DEFAULT_CONTACT_WEIGHT`] by default).
     pub contact_weight: f64,
 }
+
+/// The contact term's default weight: with the default clear-path success
+/// (no blocked step) it kept every learned box-task path off the plate
+/// with millimetres to spare, where without it a third of the learners
+/// failed (`docs/results.md`).
+pub const DEFAULT_CONTACT_WEIGHT: f64 = 10.0;
 
 impl Task {
     pub fn validate(&self) -> Result<(), Error> {

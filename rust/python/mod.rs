@@ -69,6 +69,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("mode", n.mode.name())?;
     nac.set_item("stop", n.stop.name())?;
     nac.set_item("sigma_scale", n.sigma_scale)?;
+    nac.set_item("sigma_min", n.sigma_min)?;
     nac.set_item("alpha_learn", n.alpha_learn)?;
     nac.set_item("step_decay", n.step_decay)?;
     nac.set_item("beta_f", n.beta_f)?;
@@ -82,6 +83,9 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("hand_tolerance", n.hand_tolerance)?;
     nac.set_item("clearance", n.clearance)?;
     nac.set_item("ds_weight", n.ds_weight)?;
+    // The contact term's weight belongs to the task's reward in the core;
+    // Python sets it on the learner's settings beside c1-c3.
+    nac.set_item("c4", crate::nac::DEFAULT_CONTACT_WEIGHT)?;
     out.set_item("nac", nac)?;
 
     let p = DsParams::default();
@@ -118,6 +122,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     bounds.set_item("reward_weight", crate::nac::MAX_WEIGHT)?;
     bounds.set_item("min_size", crate::collision::MIN_SIZE)?;
     bounds.set_item("convergence_ds_weight", crate::nac::CONVERGENCE_DS_WEIGHT)?;
+    bounds.set_item("ds_rl_sigma_min", crate::nac::DEFAULT_SIGMA_MIN)?;
+    bounds.set_item("max_sigma_min", crate::nac::MAX_SIGMA_MIN)?;
     out.set_item("bounds", bounds)?;
     Ok(out)
 }

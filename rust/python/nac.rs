@@ -24,7 +24,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -34,6 +34,7 @@ impl PyNacConfig {
         mode: &str,
         stop: &str,
         sigma_scale: f64,
+        sigma_min: Option<f64>,
         alpha_learn: f64,
         step_decay: f64,
         beta_f: f64,
@@ -55,6 +56,7 @@ impl PyNacConfig {
             mode: choice(mode)?,
             stop: choice(stop)?,
             sigma_scale,
+            sigma_min,
             alpha_learn,
             step_decay,
             beta_f,
