@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from .robot import IKResult, Robot, URDFError
     from .scene import Box, Capsule, Cylinder, Scene, Sphere
     from .task import Task
+    from .task_file import TaskFileError, TaskSetup, load_task
 
 #: Public name -> the module that defines it.
 _HOME = {
@@ -45,6 +46,9 @@ _HOME = {
     "Cylinder": "scene",
     "Scene": "scene",
     "Sphere": "scene",
+    "TaskFileError": "task_file",
+    "TaskSetup": "task_file",
+    "load_task": "task_file",
 }
 
 __all__ = [
@@ -63,12 +67,15 @@ __all__ = [
     "Scene",
     "Sphere",
     "Task",
+    "TaskFileError",
+    "TaskSetup",
     "Trajectory",
     "URDFError",
     "gamma",
     "joint_limit_factor",
     "learn",
     "learn_many",
+    "load_task",
 ]
 __version__ = "0.1.0"
 

@@ -19,9 +19,11 @@ if TYPE_CHECKING:
 
 DESCRIPTION = """\
 reachrl: improve demonstrated robot reaching movements by reinforcement
-learning (Guenter, Hersch, Calinon & Billard 2007) on the HOAP-3 arm.
+learning (Guenter, Hersch, Calinon & Billard 2007), on any URDF arm.
 
-  reachrl demo box         one learner on the box task, in seconds
+  reachrl check TASK.toml  is a task file valid; is its movement blocked?
+  reachrl learn TASK.toml  learn a way around the obstacles: a trajectory CSV
+  reachrl demo box         one learner on the paper's box task, in seconds
   reachrl experiment fig7  a figure of the paper's section 3 (see below)
   reachrl report DIR       the result tables from experiment summaries
 
@@ -205,6 +207,100 @@ def _describe(name: str, s: dict) -> str:
     return f"{name}\n" + line("all starts", s["overall"])
 
 
+def _check(args: argparse.Namespace) -> int:
+    from .task_file import load_task
+    from .task_learning import check_task
+
+    setup = load_task(args.task_file)
+    task, robot = setup.task, setup.task.robot
+    assert robot is not None and task.scene is not None
+    rep = check_task(setup)
+    model = setup.model
+    print(f"{args.task_file}: valid")
+    print(
+        f"  robot         {robot.name}: {robot.dof} joints ({', '.join(robot.joint_names)}), "
+        f"{len(robot.collision_links)} links collision-tested, self-collision {'on' if robot.self_collision else 'off'}"
+    )
+    if robot.ignored_mesh_links:
+        print(f"                mesh geometry ignored on {robot.ignored_mesh_links}")
+    d = setup.demonstrations
+    print(
+        f"  demonstrations {len(d)}, each {d.mean_duration:.2f} s on average; model K = {model.n_components}; step {task.ds.dt} s"
+    )
+    print(
+        f"  scene         {len(task.scene.obstacles)} obstacle(s) {[o.name for o in task.scene.obstacles]}, "
+        f"{len(task.scene.forbidden)} forbidden volume(s)"
+    )
+    for label, q in (("start", task.start), ("goal", task.goal)):
+        hand = robot.hand_position(q)
+        clear = float(robot.distance(q, task.scene)) if task.scene.obstacles else float("inf")
+        print(f"  {label:<13} hand at ({hand[0]:.3f}, {hand[1]:.3f}, {hand[2]:.3f}) m, clearance {1000 * clear:.1f} mm")
+    print("  unlearned movement (the demonstrated means):")
+    if rep.blocked_steps:
+        print(
+            f"    BLOCKED at {rep.blocked_steps} of {task.ds.n_samples - 1} steps, first at t = {rep.first_blocked_time:.2f} s "
+            f"(nearest obstacle: {rep.nearest_obstacle})"
+        )
+    else:
+        print("    never blocked")
+    if task.scene.forbidden:
+        if rep.forbidden_steps:
+            first = f"first at t = {rep.first_forbidden_time:.2f} s"
+            print(f"    hand INSIDE a forbidden volume at {rep.forbidden_steps} samples, {first}")
+        else:
+            print("    hand never inside a forbidden volume")
+    print(f"    clearance along it: {1000 * rep.min_clearance:.1f} mm at least (t = {rep.min_clearance_time:.2f} s)")
+    ends = f"{rep.final_distance:.3f} rad / {1000 * rep.hand_distance:.1f} mm"
+    print(f"    ends {ends} from the goal (success needs {setup.config.d} rad)")
+    if args.json:
+        from .results import write_json
+
+        write_json(args.json, {"task_file": str(setup.path), "unlearned": rep.to_dict(), "settings": setup.settings})
+        print(f"  saved {args.json}")
+    return 0
+
+
+def _learn(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .nac import Interrupted
+    from .task_file import load_task
+    from .task_learning import learn_task
+
+    setup = load_task(args.task_file)
+    if args.learners is not None:
+        setup = replace(setup, learners=args.learners, settings={**setup.settings, "learners_override": args.learners})
+    if args.seed is not None:
+        setup = replace(setup, seed=args.seed, settings={**setup.settings, "seed_override": args.seed})
+    if args.threads is not None:
+        setup = replace(setup, threads=args.threads)
+    out = Path(args.out or f"results/{setup.path.stem}")
+    executor = None
+    if args.dask:
+        from .distributed import connect
+
+        executor = connect(args.dask)
+    try:
+        s = learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=not args.no_figures)
+    except Interrupted as exc:
+        print(
+            f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
+        )
+        return 130
+    finally:
+        if executor is not None:
+            executor.close()
+    b = s["best"]
+    print(f"{setup.task.name}: {s['solved']} of {s['learners']} learners solved it, median {s['median_trials']:.0f} trials")
+    print(
+        f"  best: learner {s['best_learner']}, {'solved' if s['success'] else 'NOT solved'} in {b['trials']} trials; ends "
+        f"{b['final_distance_rad']:.4f} rad / {1000 * b['hand_distance_m']:.1f} mm from the goal, "
+        f"{b['blocked_steps']} blocked steps, clearance {1000 * b['min_clearance_m']:.1f} mm"
+    )
+    print(f"  {s['wall_time_s']:.1f} s; trajectory {out / 'trajectory.csv'}, summary {out / 'summary.json'}")
+    return 0 if s["success"] else 1
+
+
 def _report(args: argparse.Namespace) -> int:
     from . import report
     from .results import write_text
@@ -281,6 +377,48 @@ def build_parser() -> argparse.ArgumentParser:
     )
     exp.set_defaults(func=_experiment)
 
+    check = sub.add_parser(
+        "check",
+        help="validate a task file and report whether its unlearned movement is blocked",
+        description=(
+            "Read a task file (robot, demonstrations, model, task, scene, learning; see examples/tasks/), fit the "
+            "model and roll out the unlearned movement: where it is blocked, whether the hand enters a forbidden "
+            "volume, and the arm's clearance along it. Exit 0 when the file is valid, 2 with the file, table and "
+            "key named when it is not."
+        ),
+        formatter_class=_Formatter,
+    )
+    check.add_argument("task_file", metavar="TASK.toml", help="the task file")
+    check.add_argument("--json", metavar="FILE.json", help="also write the report as JSON")
+    check.set_defaults(func=_check)
+
+    learn = sub.add_parser(
+        "learn",
+        help="learn a task file's movement around its obstacles: trajectory CSV, summary, figures",
+        description=(
+            "Fit the model, run the learners with a progress bar, and write to --out: summary.json (success, "
+            "trials, final joint and hand distances, clearance, wall time, settings, version), trajectory.csv "
+            "(the best learned movement: t, then each joint's position and velocity, named as in the URDF), "
+            "model.npz (the fitted GMM), learners.npz (every learner's arrays) and the figures paths and joints "
+            "(PNG, PDF). Each learner is saved as it finishes: run the same command again to resume. Exit 0 when "
+            "the best learner solved the task, 1 when none did."
+        ),
+        formatter_class=_Formatter,
+    )
+    learn.add_argument("task_file", metavar="TASK.toml", help="the task file")
+    learn.add_argument("--out", metavar="DIR", help="where results go (default ./results/<task file name>)")
+    learn.add_argument("--learners", type=int, metavar="N", help="learners to run (default: [learning] learners, else 8)")
+    learn.add_argument("--seed", type=int, help="random seed (default: [learning] seed, else 0)")
+    learn.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
+    learn.add_argument("--no-progress", action="store_true", help="no progress bar")
+    learn.add_argument("--no-figures", action="store_true", help="skip the figures")
+    learn.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run the learners on a Dask cluster (tcp://host:port or local:N; see docs/distributed.md)",
+    )
+    learn.set_defaults(func=_learn)
+
     rep = sub.add_parser(
         "report",
         help="the result tables of docs/results.md, from experiment summaries",
@@ -302,11 +440,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    for name in ("runs", "threads"):
+    for name in ("runs", "threads", "learners"):
         v = getattr(args, name, None)
         if v is not None and v < 1:
             parser.error(f"--{name} must be at least 1, got {v}")
-    if getattr(args, "seed", 0) < 0:
+    if (getattr(args, "seed", 0) or 0) < 0:
         parser.error(f"--seed must be non-negative, got {args.seed}")
     try:
         return int(args.func(args))

@@ -1,0 +1,201 @@
+"""A user's own problem from files: the worked example's task file through
+`reachrl check` and `reachrl learn`, and every kind of broken file refused
+with the key named."""
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reachrl import LearningResult, Scene, load_task
+from reachrl.cli import main
+from reachrl.task_file import TaskFileError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "tasks" / "arm7.toml"
+
+
+def variant(tmp_path: Path, old: str, new: str, name: str = "task.toml") -> Path:
+    """The worked example's task file with ``old`` replaced by ``new``, its paths made absolute."""
+    text = EXAMPLE.read_text()
+    assert old in text, old
+    text = text.replace(old, new)
+    text = text.replace('"../../urdf', f'"{ROOT}/urdf').replace('"arm7_demos.csv"', f'"{EXAMPLE.parent}/arm7_demos.csv"')
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return load_task(EXAMPLE)
+
+
+def test_the_worked_example_loads_as_written(setup):
+    robot = setup.task.robot
+    assert robot.dof == 7 and robot.joint_names == [f"a{i}" for i in range(1, 8)]
+    assert robot.self_collision and len(robot.collision_links) == 7
+    assert setup.demonstrations.joint_names == robot.joint_names
+    np.testing.assert_allclose(setup.task.start, setup.demonstrations.mean_start())
+    assert [o.name for o in setup.task.scene.obstacles] == ["table", "block"]
+    assert setup.model.n_components == 5 and setup.learners == 8
+    assert setup.config.max_trials == 3000
+
+
+def test_check_reports_the_blocked_unlearned_movement(capsys):
+    assert main(["check", str(EXAMPLE)]) == 0
+    out = capsys.readouterr().out
+    assert "valid" in out and "BLOCKED" in out and "nearest obstacle: block" in out
+
+
+def test_learn_writes_a_collision_free_trajectory_that_reaches_the_goal(tmp_path, setup, capsys):
+    out = tmp_path / "out"
+    code = main(["learn", str(EXAMPLE), "--out", str(out), "--learners", "2", "--no-progress"])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] and summary["learners"] == 2
+    assert summary["reachrl_version"] and summary["settings"]["learning"]["learners"] == 8
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    names = setup.joint_names
+    assert rows[0] == ["t", *names, *(f"{n}_velocity" for n in names)]
+    table = np.array(rows[1:], dtype=float)
+    q = table[:, 1 : 1 + len(names)]
+    np.testing.assert_allclose(table[:, 0], setup.task.ds.times)
+    assert np.linalg.norm(q[-1] - setup.task.goal) < setup.config.d
+    robot, scene = setup.task.robot, setup.task.scene
+    assert not robot.in_collision(q, scene).any()
+    assert (np.asarray(robot.distance(q, scene)) > 0).all()  # the default success: no step touches
+    best = LearningResult.load(out / "runs" / f"learner_{summary['best_learner']:04d}.npz")
+    np.testing.assert_array_equal(q, best.ds_trajectory.positions)
+    for f in ("model.npz", "learners.npz", "paths.png", "paths.pdf", "joints.png", "joints.pdf"):
+        assert (out / f).stat().st_size > 1000, f
+
+
+def test_learn_resumes_and_refuses_other_settings(tmp_path):
+    out = tmp_path / "out"
+    args = ["learn", str(EXAMPLE), "--out", str(out), "--learners", "3", "--no-progress", "--no-figures"]
+    assert main(args) == 0
+    first = json.loads((out / "summary.json").read_text())
+    (out / "runs" / "learner_0001.npz").unlink()
+    assert main(args) == 0
+    again = json.loads((out / "summary.json").read_text())
+    assert again["per_learner"] == [
+        {**p, "learning_time_s": a["learning_time_s"]} for p, a in zip(first["per_learner"], again["per_learner"])
+    ]
+    assert main([*args, "--seed", "5"]) == 2  # another seed into the same folder
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('urdf = "../../urdf/arm7/arm7.urdf"', 'urdf = "../../urdf/arm7/missing.urdf"', r"\[robot\] urdf: no URDF file"),
+        ('file = "arm7_demos.csv"', 'file = "nowhere.csv"', r"\[demonstrations\] file: no demonstration file"),
+        ("[model]", "[models]", r"unknown table\(s\) \['models'\]"),
+        ("n_components = 5", "n_components = 5\ncomponents = 4", r"\[model\] unknown key\(s\) \['components'\]"),
+        ("max_trials = 3000", "max_trial = 3000", r"\[learning\] unknown key\(s\) \['max_trial'\]"),
+        ('start = "demonstrations"', "start = [0.0, 0.5, 0.0]", r"\[task\] start: expected a list of 7 numbers"),
+        ("size = [0.06, 0.06, 0.32]", "size = [0.06, 0.32]", r"\[\[scene.obstacles\]\] number 2 size: expected a list of 3"),
+        ('type = "box"\nname = "block"', 'type = "cone"\nname = "block"', r"number 2 type: expected one of"),
+        ("size = [0.06, 0.06, 0.32]", "radius = 0.1", r"number 2 radius: not a key of a box"),
+        ("center = [0.56, 0.0, 0.16]", "center = [0.50, -0.35, 0.30]", r"\[task\] start: the arm is in collision there"),
+        ("self_collision = true", "self_collision = true\nignore_meshes = true", r"no link of the robot has collision"),
+        ("n_components = 5", 'n_components = "many"', r'\[model\] n_components: expected a positive integer or "bic"'),
+        ("max_trials = 3000", "max_trials = -3", r"\[learning\] NACConfig.max_trials must be a positive integer"),
+        ("max_trials = 3000", 'max_trials = 3000\nclearance = "far"', r"\[learning\] NACConfig.clearance must be a number"),
+        ('reward = "reach"', 'reward = "forbidden"', r"\[task\] reward: 'forbidden' needs \[\[scene.forbidden\]\]"),
+        ("learners = 8", "learners = 0", r"\[learning\] learners: expected an integer from 1"),
+        ("tip_offset = [0.0, 0.0, 0.10]", "tip_offset = [0.0, nan, 0.10]", r"\[robot\] tip_offset: expected a list of 3"),
+    ],
+)
+def test_broken_task_files_are_refused_with_the_key_named(tmp_path, capsys, old, new, message):
+    path = variant(tmp_path, old, new)
+    with pytest.raises(TaskFileError, match=message):
+        load_task(path)
+    assert main(["check", str(path)]) == 2
+    assert str(path) in capsys.readouterr().err
+
+
+def test_demonstrations_must_name_the_robots_joints(tmp_path):
+    demos = tmp_path / "demos.csv"
+    text = (EXAMPLE.parent / "arm7_demos.csv").read_text().split("\n", 1)
+    demos.write_text(text[0].replace("a7", "wrist") + "\n" + text[1])
+    path = variant(tmp_path, "[demonstrations]", "[demonstrations]").read_text()
+    path = path.replace(f'"{EXAMPLE.parent}/arm7_demos.csv"', f'"{demos}"')
+    (tmp_path / "task.toml").write_text(path)
+    with pytest.raises(TaskFileError, match=r"\[demonstrations\] file: .*'wrist'.*name the columns as the URDF"):
+        load_task(tmp_path / "task.toml")
+
+
+def test_a_missing_task_file_is_a_clear_error(tmp_path, capsys):
+    with pytest.raises(FileNotFoundError, match="no task file"):
+        load_task(tmp_path / "none.toml")
+    assert main(["check", str(tmp_path / "none.toml")]) == 2
+    assert "no task file" in capsys.readouterr().err
+
+
+def test_shapes_forbidden_volumes_and_bic_from_a_file(tmp_path):
+    extra = """[model]
+n_components = "bic"
+bic_range = [2, 4]
+
+[[scene.forbidden]]
+type = "sphere"
+name = "keep out"
+center = [0.55, 0.0, 0.30]
+radius = 0.05
+
+[[scene.obstacles]]
+type = "capsule"
+center = [0.2, 0.6, 0.3]
+radius = 0.03
+length = 0.2
+rpy = [1.5708, 0.0, 0.0]
+"""
+    path = variant(tmp_path, "[model]\nn_components = 5\n", extra)
+    s = load_task(path)
+    assert 2 <= s.model.n_components <= 4
+    assert [type(o).__name__ for o in s.task.scene.obstacles] == ["Capsule", "Box", "Box"]
+    assert s.task.scene.forbidden[0].name == "keep out" and s.task.scene.in_forbidden([0.55, 0.0, 0.31])
+
+
+def test_the_example_files_are_what_their_script_writes(tmp_path):
+    script = ROOT / "examples" / "tasks" / "make_arm7.py"
+    copy = tmp_path / "repo"
+    for part in ("urdf/arm7/arm7.urdf", "examples/tasks/make_arm7.py"):
+        (copy / part).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / part, copy / part)
+    subprocess.run([sys.executable, str(copy / "examples/tasks/make_arm7.py")], check=True, capture_output=True)
+    assert script.exists()
+    for mesh in sorted((ROOT / "urdf/arm7/meshes").glob("*.stl")):
+        assert (copy / "urdf/arm7/meshes" / mesh.name).read_bytes() == mesh.read_bytes(), mesh.name
+    assert (copy / "examples/tasks/arm7_demos.csv").read_text() == (ROOT / "examples/tasks/arm7_demos.csv").read_text()
+
+
+def test_the_meshes_are_the_capsules_they_describe():
+    """Each link's hull distance to a small box 20 cm away along x equals the
+    capsule's analytic distance to it."""
+    from reachrl import Box, Robot
+
+    sys.path.insert(0, str(ROOT / "examples" / "tasks"))
+    import make_arm7
+
+    robot = Robot.from_urdf(ROOT / "urdf/arm7/arm7.urdf", package_dirs=[ROOT / "urdf"])
+    q = np.zeros(7)  # the arm straight up: link k's axis is the world z axis
+    poses = robot.link_poses(q)
+    for name, (r, z0, z1) in make_arm7.CAPSULES.items():
+        if name == "link0":
+            continue  # fixed to the base: not collision-tested
+        k = robot.link_names.index(name)
+        x0 = poses[k][0, 3]
+        z_mid = poses[k][2, 3] + (z0 + z1) / 2
+        # a small plate 20 cm in +x from the link's axis at its middle: nearer it than any other link
+        wall = Box(center=(x0 + 0.2 + 0.005, 0.0, z_mid), size=(0.01, 0.01, 0.001), name="wall")
+        d = float(robot.distance(q, Scene([wall])))
+        # a vertex of each ring points along +x: the hull reaches the full radius there (float32 STL)
+        assert d == pytest.approx(0.2 - r, abs=1e-6), name
