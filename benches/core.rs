@@ -149,7 +149,7 @@ fn nac(c: &mut Criterion) {
     let f = fixture();
     let task = box_task(&f);
     let cfg = NacConfig {
-        d: 1e-9,
+        success_distance: 1e-9,
         max_trials: 1001,
         sigma_min: Some(0.0), // the box task explores with the demonstrations' spread alone
         ..NacConfig::default()

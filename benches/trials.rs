@@ -21,7 +21,7 @@ fn main() {
     let f = fixture::fixture();
     let task = fixture::box_task(&f);
     let cfg = NacConfig {
-        d: 1e-9,
+        success_distance: 1e-9,
         max_trials: 1001,
         sigma_min: Some(0.0), // the box task explores with the demonstrations' spread alone
         ..NacConfig::default()

@@ -157,7 +157,7 @@ class NacConfig:
         beta_f: float,
         h: int,
         epsilon: float,
-        d: float,
+        success_distance: float,
         max_trials: int,
         gamma_d: float,
         h_r: int,

@@ -251,7 +251,7 @@ def _check(args: argparse.Namespace) -> int:
             print("    hand never inside a forbidden volume")
     print(f"    clearance along it: {1000 * rep.min_clearance:.1f} mm at least (t = {rep.min_clearance_time:.2f} s)")
     ends = f"{rep.final_distance:.3f} rad / {1000 * rep.hand_distance:.1f} mm"
-    print(f"    ends {ends} from the goal (success needs {setup.config.d} rad)")
+    print(f"    ends {ends} from the goal (success needs {setup.config.success_distance} rad)")
     if args.json:
         from .results import write_json
 

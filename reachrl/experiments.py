@@ -154,7 +154,7 @@ def _stats(records: Sequence[Record], max_trials: int) -> dict[str, Any]:
 
     ``touching`` counts the learners whose final dynamical-system path has a
     blocked step (slid along an obstacle); ``ds_within_d`` those whose final
-    dynamical-system path ends within the success distance ``d``.
+    dynamical-system path ends within the success distance.
     """
     trials = np.array([int(r["trials"]) for r in records])
     ok = np.array([bool(r["success"]) for r in records])
@@ -210,15 +210,15 @@ def fig7(s: Settings) -> dict:
     plate = tasks.default_plate(s.config)
     unlearned = task.hand_path(task.rollout().positions)
     _plots().fig6(task, unlearned, dist[0], conv[0], path=out / "fig6")
-    _plots().fig7(dist, conv, cfg_c.d, path=out / "fig7")
+    _plots().fig7(dist, conv, cfg_c.success_distance, path=out / "fig7")
     summary = {
         "distance_stop": _stats(dist, cfg_d.max_trials),
         "convergence_stop": _stats(conv, cfg_c.max_trials),
         "rl_alone": _stats(rl, cfg_rl.max_trials),
         # the noise-free reward of the means at the stop, not the last noisy trial's
         "convergence_final_evaluation_mean": float(np.mean([r["evaluation_rewards"][-1] for r in conv])),
-        "convergence_ds_within_d": int(sum(float(r["ds_distance"]) < cfg_c.d for r in conv)),
-        "convergence_modulation_within_d": int(sum(float(r["modulation_distance"]) < cfg_c.d for r in conv)),
+        "convergence_ds_within_d": int(sum(float(r["ds_distance"]) < cfg_c.success_distance for r in conv)),
+        "convergence_modulation_within_d": int(sum(float(r["modulation_distance"]) < cfg_c.success_distance for r in conv)),
         "plate": {
             "center": list(map(float, plate.center)),
             "yaw_deg": float(np.degrees(plate.rpy[2])),
@@ -469,8 +469,8 @@ def convergence(s: Settings) -> dict[str, Any]:
         group = recs[i * e.runs : (i + 1) * e.runs]
         rows[f"{w:g}"] = {
             **_stats(group, s.nac.max_trials),
-            "ds_within_d": int(sum(float(r["ds_distance"]) < s.nac.d for r in group)),
-            "modulation_within_d": int(sum(float(r["modulation_distance"]) < s.nac.d for r in group)),
+            "ds_within_d": int(sum(float(r["ds_distance"]) < s.nac.success_distance for r in group)),
+            "modulation_within_d": int(sum(float(r["modulation_distance"]) < s.nac.success_distance for r in group)),
             "median_ds_distance": float(np.median([float(r["ds_distance"]) for r in group])),
         }
     summary = {"weights": rows, "wall_time_s": time.perf_counter() - t0, "settings": _settings_dict(s)}

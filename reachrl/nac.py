@@ -72,7 +72,7 @@ class NACConfig:
         so a robot whose demonstrations barely vary still explores. 0 is the
         paper's exploration, the demonstrations' spread alone (the paper's
         two tasks set it). None (default): 0.1 in ``ds+rl`` mode, 0 in ``rl``
-        mode, where the modulation alone must land within ``d`` and the
+        mode, where the modulation alone must land within ``success_distance`` and the
         floor's noise keeps it from settling.
     alpha_learn : float
         Actor step (default 8): exploration standard deviations (fisher) or a
@@ -86,8 +86,9 @@ class NACConfig:
         Window of the gradient-angle test (default 5).
     epsilon : float
         Angle threshold of that test in radians (default 0.1).
-    d : float
-        Success distance in joint space, radians (default 0.05).
+    success_distance : float
+        The tested path must end this close to the goal in joint space,
+        radians (default 0.05; ``hand_tolerance`` adds a test in metres).
     max_trials : int
         Trial budget (default 10 000).
     gamma_d : float
@@ -134,7 +135,7 @@ class NACConfig:
     beta_f: float = _NAC["beta_f"]
     h: int = _NAC["h"]
     epsilon: float = _NAC["epsilon"]
-    d: float = _NAC["d"]
+    success_distance: float = _NAC["success_distance"]
     max_trials: int = _NAC["max_trials"]
     gamma_d: float = _NAC["gamma_d"]
     h_r: int = _NAC["h_r"]
@@ -219,7 +220,7 @@ class NACConfig:
             beta_f=float(self.beta_f),
             h=int(self.h),
             epsilon=float(self.epsilon),
-            d=float(self.d),
+            success_distance=float(self.success_distance),
             max_trials=int(self.max_trials),
             gamma_d=float(self.gamma_d),
             h_r=int(self.h_r),

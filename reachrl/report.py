@@ -110,7 +110,7 @@ def overview(s: Summaries) -> str:
             "Box task, ds+rl, convergence stop (Fig 7b), 12 runs",
             PAPER["fig7_convergence"],
             f"stops after median {_n(c['median_trials'])} trials; noise-free reward of the means at the stop, "
-            f"mean {_n(f7['convergence_final_evaluation_mean'])}; final DS path within d: "
+            f"mean {_n(f7['convergence_final_evaluation_mean'])}; final DS path within the success distance: "
             f"{f7['convergence_ds_within_d']}/{c['runs']}",
         ],
         [
@@ -260,9 +260,9 @@ def convergence(s: Summaries) -> str:
     ]
     header = [
         "DS term weight w",
-        "DS path within d at the stop",
+        "DS path within the success distance at the stop",
         "median trials at the stop",
-        "modulation within d",
+        "modulation within it",
         "median DS distance",
     ]
     return _table(header, rows)

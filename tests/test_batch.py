@@ -69,7 +69,7 @@ def test_results_stream_to_the_callback_as_learners_finish(blocked_reach):
 
 
 def test_ctrl_c_keeps_finished_learners(blocked_reach):
-    cfg = NACConfig(mode="rl", max_trials=300, d=1e-6)  # never succeeds: runs to the budget
+    cfg = NACConfig(mode="rl", max_trials=300, success_distance=1e-6)  # never succeeds: runs to the budget
     pressed = []
 
     def press_ctrl_c(i, result):

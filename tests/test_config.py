@@ -12,7 +12,7 @@ def test_shipped_configs_hold_the_paper_tasks_settings():
     assert box.task == "box" and box.demonstrations.n_components == 6 and box.demonstrations.reg_covar == 1e-5
     assert (box.ds.alpha, box.ds.beta, box.ds.contact) == (16.0, 4.0, "slide")
     n = box.nac
-    assert (n.exploration, n.step, n.sigma_scale, n.alpha_learn, n.step_decay, n.beta_f, n.h, n.epsilon, n.d) == (
+    assert (n.exploration, n.step, n.sigma_scale, n.alpha_learn, n.step_decay, n.beta_f, n.h, n.epsilon, n.success_distance) == (
         "episode",
         "fisher",
         1.0,

@@ -123,7 +123,7 @@ TOML_KEYS = {
         "step_decay",
         "beta_f",
         "h",
-        "d",
+        "success_distance",
         "c2",
         "bogus",
     ],
@@ -158,7 +158,7 @@ def test_toml_configs_are_accepted_valid_or_refused_with_a_config_error(tmp_path
         return
     # what was accepted is valid throughout
     n = cfg.nac
-    for v in (n.sigma_scale, n.alpha_learn, n.beta_f, n.d, cfg.ds.alpha, cfg.ds.beta, cfg.demonstrations.dt):
+    for v in (n.sigma_scale, n.alpha_learn, n.beta_f, n.success_distance, cfg.ds.alpha, cfg.ds.beta, cfg.demonstrations.dt):
         assert math.isfinite(v) and v > 0
 
 
@@ -251,7 +251,7 @@ def test_random_rollout_and_learner_inputs_get_only_clean_errors(blocked_reach):
             "beta_f",
             "h",
             "epsilon",
-            "d",
+            "success_distance",
             "max_trials",
             "gamma_d",
             "h_r",

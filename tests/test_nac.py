@@ -96,7 +96,7 @@ def test_learner_solves_a_blocked_reach_in_ds_rl_mode(blocked_reach):
     res = learn(task, cfg, seed=3)
     assert res.success and 1 < res.trials < 500 and res.updates >= 1
     traj = res.ds_trajectory
-    assert traj.final_distance < cfg.d
+    assert traj.final_distance < cfg.success_distance
     assert not task.robot.in_collision(traj.positions, task.scene).any()
     assert len(res.rewards) == res.trials and res.means.shape == task.basis.mu.shape
     np.testing.assert_allclose(res.ds_hand, task.robot.hand_position(traj.positions), atol=1e-12)

@@ -29,7 +29,7 @@ def test_a_clearance_forbids_paths_that_slide_along_the_obstacle(blocked_reach):
     for r in clear:
         if r.success:
             assert not r.ds_trajectory.blocked.any() and r.ds_clearance >= 0.005
-            assert r.ds_trajectory.final_distance < cfg.d
+            assert r.ds_trajectory.final_distance < cfg.success_distance
 
 
 def test_a_hand_tolerance_is_met_in_metres(blocked_reach):

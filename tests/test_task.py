@@ -34,11 +34,11 @@ def test_a_changed_problem_is_a_new_task_and_is_solved_as_shown(blocked_reach):
     after = learn(free, cfg, seed=0)
     # the new task is solved as its fields say: the goal is the start, nothing blocks
     assert after.success and after.trials == 1
-    assert after.ds_trajectory.final_distance < cfg.d
+    assert after.ds_trajectory.final_distance < cfg.success_distance
     np.testing.assert_array_equal(after.ds_trajectory.goal, blocked_reach.start)
     # and a result never contradicts its own success flag
     for r in (before, after):
-        assert r.success == (r.ds_trajectory.final_distance < cfg.d)
+        assert r.success == (r.ds_trajectory.final_distance < cfg.success_distance)
 
 
 def test_float32_tables_are_converted_at_the_boundary(blocked_reach):

@@ -67,7 +67,7 @@ def test_learn_writes_a_collision_free_trajectory_that_reaches_the_goal(tmp_path
     table = np.array(rows[1:], dtype=float)
     q = table[:, 1 : 1 + len(names)]
     np.testing.assert_allclose(table[:, 0], setup.task.ds.times)
-    assert np.linalg.norm(q[-1] - setup.task.goal) < setup.config.d
+    assert np.linalg.norm(q[-1] - setup.task.goal) < setup.config.success_distance
     robot, scene = setup.task.robot, setup.task.scene
     assert not robot.in_collision(q, scene).any()
     assert (np.asarray(robot.distance(q, scene)) > 0).all()  # the default success: no step touches

@@ -79,8 +79,8 @@ pub struct NacConfig {
     pub h: usize,
     /// Angle threshold `epsilon` of that test, radians.
     pub epsilon: f64,
-    /// Success distance `d` in joint space, radians.
-    pub d: f64,
+    /// Success distance in joint space, radians: the tested path must end this close to the goal.
+    pub success_distance: f64,
     pub max_trials: usize,
     /// Discount `gamma` of the step-exploration basis (eq 25).
     pub gamma_d: f64,
@@ -149,7 +149,7 @@ impl Default for NacConfig {
             beta_f: 0.01,
             h: 5,
             epsilon: 0.1,
-            d: 0.05,
+            success_distance: 0.05,
             max_trials: 10_000,
             gamma_d: 1.0,
             h_r: 20,
@@ -167,7 +167,7 @@ impl NacConfig {
             ("sigma_scale", self.sigma_scale),
             ("alpha_learn", self.alpha_learn),
             ("epsilon", self.epsilon),
-            ("d", self.d),
+            ("success_distance", self.success_distance),
             ("epsilon_r", self.epsilon_r),
         ] {
             if !(v.is_finite() && v > 0.0) {

@@ -179,7 +179,7 @@ impl<'a> Learner<'a> {
             LearnMode::Rl => Mode::Modulation,
         };
         self.rollout(mode, Command::Means, Record::Test);
-        let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.d;
+        let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.success_distance;
         close
             && (!self.task.reward.uses_forbidden()
                 || self.scene.forbidden_states(&self.test_traj) == 0)

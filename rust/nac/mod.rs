@@ -95,7 +95,7 @@ pub(crate) mod tests {
             "trials {} dist {}",
             res.trials, res.modulation_distance
         );
-        assert!(res.modulation_distance < cfg.d);
+        assert!(res.modulation_distance < cfg.success_distance);
         assert_eq!(res.rewards.len(), res.trials);
         assert_eq!(p.load(Ordering::Relaxed) as usize, res.trials);
         // The same seed repeats bit for bit.

@@ -75,7 +75,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("beta_f", n.beta_f)?;
     nac.set_item("h", n.h)?;
     nac.set_item("epsilon", n.epsilon)?;
-    nac.set_item("d", n.d)?;
+    nac.set_item("success_distance", n.success_distance)?;
     nac.set_item("max_trials", n.max_trials)?;
     nac.set_item("gamma_d", n.gamma_d)?;
     nac.set_item("h_r", n.h_r)?;

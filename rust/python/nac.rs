@@ -24,7 +24,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, d, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, success_distance, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -40,7 +40,7 @@ impl PyNacConfig {
         beta_f: f64,
         h: usize,
         epsilon: f64,
-        d: f64,
+        success_distance: f64,
         max_trials: usize,
         gamma_d: f64,
         h_r: usize,
@@ -62,7 +62,7 @@ impl PyNacConfig {
             beta_f,
             h,
             epsilon,
-            d,
+            success_distance,
             max_trials,
             gamma_d,
             h_r,
