@@ -34,7 +34,11 @@ def test_demo_box_solves_and_saves(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "text, message",
-    [("[nac]\nwhat = 1\n", "unknown key"), ("[nac]\nh = 'five'\n", "positive integer"), ("[nac]\nsuccess_distance = -1.0\n", "NACConfig.success_distance")],
+    [
+        ("[nac]\nwhat = 1\n", "unknown key"),
+        ("[nac]\nh = 'five'\n", "positive integer"),
+        ("[nac]\nsuccess_distance = -1.0\n", "NACConfig.success_distance"),
+    ],
 )
 def test_bad_configs_exit_nonzero_with_a_message(tmp_path, capsys, text, message):
     cfg = tmp_path / "bad.toml"
