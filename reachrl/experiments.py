@@ -422,6 +422,8 @@ CLEARANCE_RULES: dict[str, dict[str, Any]] = {
     "distance only (the paper's rule)": {},
     "clearance 5 mm": {"clearance": 0.005},
     "clearance 5 mm, contact term c4 = 10": {"clearance": 0.005, "c4": 10.0},
+    # what NACConfig() does on a new task: the paper's tasks switch these off
+    "the package defaults: no blocked step, c4 = 10, floor 0.1 rad/s": {"clearance": 0.0, "c4": 10.0, "sigma_min": None},
 }
 
 

@@ -159,3 +159,22 @@ def test_mesh_robots_travel_to_other_processes(tmp_path):
     scene = Scene([Sphere([0.3, 0.0, 0.2], 0.05)])
     assert back.distance([0.0], scene) == robot.distance([0.0], scene)
     assert os.path.isfile(tmp_path / "cube.obj")
+
+
+def test_a_third_party_seven_joint_arm_learns_a_clear_path_with_the_defaults():
+    """pybullet_data's iiwa with its own meshes, demonstrations that barely
+    vary (5 mm), a plate on the path: the default settings find a path that
+    never touches it (`examples/tasks/new_robot_study.py` measures 8 of 8)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "tasks"))
+    from new_robot_study import iiwa_task
+
+    task = iiwa_task()
+    assert task.rollout().blocked.any()  # the unlearned movement runs into the plate
+    results = reachrl.learn_many(task, NACConfig(max_trials=3000), runs=2, seed=0, progress=False)
+    for r in results:
+        assert r.success and r.ds_distance < 0.05
+        q = r.ds_trajectory.positions
+        assert not r.ds_trajectory.blocked.any()
+        assert (np.asarray(task.robot.distance(q, task.scene)) > 0).all()
