@@ -23,6 +23,7 @@ learning (Guenter, Hersch, Calinon & Billard 2007), on any URDF arm.
 
   reachrl check TASK.toml  is a task file valid; is its movement blocked?
   reachrl learn TASK.toml  learn a way around the obstacles: a trajectory CSV
+  reachrl view DIR         the arm in 3D, animated, in an HTML page
   reachrl demo box         one learner on the paper's box task, in seconds
   reachrl experiment fig7  a figure of the paper's section 3 (see below)
   reachrl report DIR       the result tables from experiment summaries
@@ -301,6 +302,17 @@ def _learn(args: argparse.Namespace) -> int:
     return 0 if s["success"] else 1
 
 
+def _view(args: argparse.Namespace) -> int:
+    from .view import save_view, views_of
+
+    views, title = views_of(args.result)
+    out = Path(args.out or (Path(args.result) if Path(args.result).is_dir() else Path(args.result).parent) / "view.html")
+    save_view(views, out, title=title)
+    size = out.stat().st_size / 1e6
+    print(f"wrote {out} ({len(views)} view{'s' if len(views) > 1 else ''}, {size:.1f} MB): open it in a browser")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     from . import report
     from .results import write_text
@@ -418,6 +430,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the learners on a Dask cluster (tcp://host:port or local:N; see docs/distributed.md)",
     )
     learn.set_defaults(func=_learn)
+
+    view = sub.add_parser(
+        "view",
+        help="the arm in 3D, animated, in an HTML page that opens anywhere",
+        description=(
+            "Write a self-contained HTML page (plotly.js bundled: no network needed) that shows the arm as its "
+            "collision shapes, the obstacles and forbidden volumes, and the unlearned, learned and modulation-only "
+            "hand paths, with a slider and play buttons that move the arm along the learned or unlearned movement "
+            "(blocked steps marked). RESULT is what demo (demo_box.npz), learn (its --out folder, or one "
+            "runs/learner_*.npz) or experiment (its --out folder: a selector over starts, plate positions or rules) "
+            "wrote."
+        ),
+        formatter_class=_Formatter,
+    )
+    view.add_argument("result", metavar="RESULT", help="a result .npz file or a results folder")
+    view.add_argument("--out", metavar="FILE.html", help="where the page goes (default: view.html beside RESULT)")
+    view.set_defaults(func=_view)
 
     rep = sub.add_parser(
         "report",

@@ -524,6 +524,67 @@ def run(name: str, out: str | os.PathLike[str], config: Config | None = None, **
     return fn(_claim(settings, name))
 
 
+def scenarios(name: str, s: Settings) -> dict[str, tuple[Task, str]]:
+    """What a view of experiment ``name`` can show: label -> (its task, the
+    key of its first learner's result). Sweeps give their selected starts
+    (the paper's figures' six), Fig 8 every usable plate position, the
+    comparisons one scenario per rule."""
+    e = s.experiment
+    cfg = s.config
+    if name == "fig7":
+        box = tasks.box_task(config=cfg)
+        return {"distance stop": (box, "distance_000"), "convergence stop": (box, "convergence_000"), "RL alone": (box, "rl_000")}
+    if name == "fig8":
+        out = {}
+        for p, (side, up, plate) in enumerate(fig8_positions(tasks.default_plate(cfg), e.grid, e.grid_step)):
+            try:
+                task = tasks.box_task(obstacle=plate, config=cfg)
+            except ValueError:
+                continue
+            if not task.in_collision(task.goal):
+                out[f"plate {100 * side:+.0f} cm sideways, {100 * up:+.0f} cm up"] = (task, f"pos{p:03d}_000")
+        return out
+    if name in ("fig9", "fig15", "fig13"):
+        starts = tasks.chess_starts(e.starts) if name == "fig13" else tasks.box_starts(e.starts)
+        make = (
+            (lambda st: tasks.chess_task(start=st, config=cfg))
+            if name == "fig13"
+            else (lambda st: tasks.box_task(start=st, config=cfg))
+        )
+        return {f"start {i}": (make(starts[i - 1]), f"start{i:02d}_000") for i in _selected(len(starts))}
+    if name == "variants":
+        out = {}
+        for v, (label, (_, ds_changes)) in enumerate(VARIANTS.items()):
+            c = cfg if not ds_changes else cfg.replace(ds=replace(cfg.ds, **ds_changes))
+            out[label] = (tasks.box_task(config=c), f"variant{v}_000")
+        return out
+    box = tasks.box_task(config=cfg)
+    if name == "clearance":
+        return {label: (box, f"rule{v}_000") for v, label in enumerate(CLEARANCE_RULES)}
+    if name == "convergence":
+        return {f"w = {w:g}": (box, f"w{v}_000") for v, w in enumerate(CONVERGENCE_WEIGHTS)}
+    raise ValueError(f"unknown experiment {name!r}; choose from {sorted(EXPERIMENTS)}")
+
+
+def stored_settings(out: str | os.PathLike[str]) -> tuple[str, Settings]:
+    """The experiment name and settings that wrote the results in ``out``
+    (its ``settings.json``), to look at them again.
+
+    Returns
+    -------
+    (str, Settings)
+    """
+    from .config import Config, merge
+
+    marker = read_json(Path(out) / "settings.json")
+    data = dict(marker["config"])
+    base = default_config(data["task"]) if data.get("task") in ("box", "chess") else Config()
+    config = merge(base, data)
+    return marker["experiment"], Settings(
+        config=config, out=Path(out), seed=marker["seed"], quick=marker["quick"], runs=marker["runs"]
+    )
+
+
 def _claim(s: Settings, name: str) -> Settings:
     """What produced the results in ``s.out``, as the marker its store
     writes with the first result; refuse to mix in results of other

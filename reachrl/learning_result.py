@@ -17,6 +17,8 @@ from .ds import Trajectory
 from .results import write_npz
 
 if TYPE_CHECKING:
+    import plotly.graph_objects as go
+
     from .task import Task
 
 
@@ -187,6 +189,16 @@ class LearningResult:
             seed=int(arrays["seed"]),
             learner=int(arrays["learner"]),
         )
+
+    def view(self, task: Task, title: str | None = None) -> go.Figure:
+        """This result on its ``task`` in 3D: the arm animated along the
+        learned and the unlearned movement (see :meth:`Task.view`).
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+        """
+        return task.view(self, title)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the result to a compressed ``.npz``, atomically.

@@ -195,6 +195,14 @@ def _scene_axes(ax: Axes3D, task: Task, title: str) -> None:
     ax.set_title(title)
 
 
+def _draw_arm(ax: Axes3D, task: Task, positions: np.ndarray, instants: int = 4) -> None:
+    """The arm as a line through its joints at ``instants`` evenly spaced
+    samples of ``positions``, darker later (the paper's Figs 6, 10, 12)."""
+    for j, n in enumerate(np.linspace(0, len(positions) - 1, instants).round().astype(int)):
+        pts = _arm_points(task, positions[n])
+        ax.plot(*pts.T, "-o", color="0.45", alpha=0.25 + 0.6 * j / max(instants - 1, 1), ms=1.5, lw=1.2)
+
+
 def fig6(
     task: Task, unlearned_hand: np.ndarray, distance_run: Record, convergence_run: Record | None, path: PathArg = None
 ) -> Figure:
@@ -212,6 +220,7 @@ def fig6(
         ax.plot(*unlearned_hand.T, ":", color="0.3", label="DS alone (unlearned)")
         ax.plot(*run["ds_hand"].T, color="tab:blue", lw=2.5, label=r"learned $\xi^s$")
         ax.plot(*run["modulation_hand"].T, color="tab:green", lw=1, label=r"learned $\xi^m$")
+        _draw_arm(ax, task, run["ds_positions"])
         ax.view_init(elev=20, azim=-60)
         if i == 0:
             ax.legend(loc="upper left", fontsize=8)
@@ -337,6 +346,8 @@ def trajectory_panels(
         _scene_axes(ax, task, f"{title}: start {start:02d} ({len(solved)}/{len(group)})")
         for r in solved:
             ax.plot(*r[key].T, lw=0.8)
+        if solved:
+            _draw_arm(ax, task, solved[0][key.replace("_hand", "_positions")], instants=3)
         ax.view_init(elev=20, azim=-60)
     fig.tight_layout()
     if path is not None:

@@ -20,6 +20,9 @@ from .robot import Robot
 from .scene import Scene
 
 if TYPE_CHECKING:
+    import plotly.graph_objects as go
+
+    from .learning_result import LearningResult
     from .nac import NACConfig
 
 RewardKind = Literal["reach", "forbidden"]
@@ -125,6 +128,22 @@ class Task:
         if self.robot is None or self.scene is None:
             return False
         return bool(self.robot.in_collision(as_array(q, "q", (self.ds.dof,)), self.scene))
+
+    def view(self, result: LearningResult | None = None, title: str | None = None) -> go.Figure:
+        """The arm in 3D in the task's scene, animated along the unlearned
+        movement and, given a learner's ``result``, the learned one (a plotly
+        figure: it displays inline in a notebook; ``reachrl.view.save_view``
+        writes it as a page).
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+        """
+        from .view import result_view, task_view
+
+        if result is None:
+            return task_view(self, title=title)
+        return result_view(self, result, title or f"{self.name}: {result.trials} trials")
 
     def rollout(self, means: ArrayLike | None = None, mode: RolloutMode = "ds") -> Trajectory:
         """A deterministic rollout of the task with ``means`` (default: demonstrated).

@@ -7,11 +7,12 @@ import os
 import pickle
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from reachrl import NACConfig, learn, learn_many
+from reachrl import LearningResult, NACConfig, learn, learn_many
 from reachrl.cli import main
 from reachrl.distributed import chunks, connect
 
@@ -104,6 +105,19 @@ def test_an_experiment_on_a_cluster_is_stored_as_a_local_one(tmp_path):
     assert sorted(p.name for p in (tmp_path / "dask" / "runs").iterdir()) == sorted(
         p.name for p in (tmp_path / "local" / "runs").iterdir()
     )
+
+
+def test_a_task_file_learned_on_a_cluster_gives_the_local_results(tmp_path):
+    example = Path(__file__).resolve().parents[1] / "examples" / "tasks" / "arm7.toml"
+    args = ["learn", str(example), "--learners", "2", "--no-progress", "--no-figures"]
+    assert main([*args, "--out", str(tmp_path / "local")]) == 0
+    assert main([*args, "--out", str(tmp_path / "dask"), "--dask", "local:2"]) == 0
+    for name in ("learner_0000.npz", "learner_0001.npz"):
+        a = LearningResult.load(tmp_path / "local" / "runs" / name)
+        b = LearningResult.load(tmp_path / "dask" / "runs" / name)
+        assert a.trials == b.trials
+        np.testing.assert_array_equal(a.means, b.means)
+    assert (tmp_path / "local" / "trajectory.csv").read_text() == (tmp_path / "dask" / "trajectory.csv").read_text()
 
 
 def test_without_dask_the_option_says_how_to_install_it(monkeypatch, capsys, blocked_reach):

@@ -31,6 +31,15 @@ pub struct Arm {
     self_pairs: Vec<(usize, usize)>,
 }
 
+/// A link's collision shape, for drawing it.
+pub struct ShapeOutline {
+    pub link: usize,
+    pub kind: &'static str,
+    pub sizes: Vec<f64>,
+    pub local: Isometry3<f64>,
+    pub points: Vec<Point3<f64>>,
+}
+
 /// A link touching an obstacle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Touch {
@@ -114,6 +123,26 @@ impl Arm {
 
     pub fn dof(&self) -> usize {
         self.chain.dof()
+    }
+
+    /// Every collision shape as a drawing needs it: its link's index in the
+    /// chain, its kind, sizes and hull vertices (see
+    /// [`ParryShape::outline`]), and its placement in the link frame, with
+    /// the primitive's axis along z.
+    pub fn outlines(&self) -> Vec<ShapeOutline> {
+        self.shapes
+            .iter()
+            .map(|ls| {
+                let (kind, sizes, points) = ls.shape.outline();
+                ShapeOutline {
+                    link: ls.link,
+                    kind,
+                    sizes,
+                    local: ls.local * ls.shape.correction().inverse(),
+                    points,
+                }
+            })
+            .collect()
     }
 
     /// Names of the links that carry collision shapes.

@@ -9,7 +9,7 @@ mod segment_box;
 mod shapes;
 mod subset_memo;
 
-pub use arm::{Arm, ArmInScene, Touch};
+pub use arm::{Arm, ArmInScene, ShapeOutline, Touch};
 pub use scene::{Body, Scene};
 pub use shapes::MIN_SIZE;
 

@@ -84,6 +84,19 @@ impl ParryShape {
         }
     }
 
+    /// The shape's kind, its sizes (box: edge lengths; sphere: radius;
+    /// capsule, cylinder: radius and length along z) and a hull's vertices:
+    /// what a drawing of it needs.
+    pub(crate) fn outline(&self) -> (&'static str, Vec<f64>, Vec<Point3<f64>>) {
+        match self {
+            ParryShape::Cuboid(c) => ("box", (c.half_extents * 2.0).as_slice().to_vec(), vec![]),
+            ParryShape::Ball(b) => ("sphere", vec![b.radius], vec![]),
+            ParryShape::Capsule(seg, r) => ("capsule", vec![*r, seg.length()], vec![]),
+            ParryShape::Cylinder(c) => ("cylinder", vec![c.radius, 2.0 * c.half_height], vec![]),
+            ParryShape::Hull(h) => ("hull", vec![], h.points().to_vec()),
+        }
+    }
+
     /// The shape without its rounding margin.
     fn core(&self) -> &dyn Shape {
         match self {

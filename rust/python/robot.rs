@@ -133,6 +133,20 @@ impl PyRobot {
         self.arm.collision_links()
     }
 
+    /// Every link collision shape: (link index, kind, sizes, 4x4 placement
+    /// in the link frame as 16 row-major numbers, hull vertices).
+    #[allow(clippy::type_complexity)]
+    fn collision_shapes(&self) -> Vec<(usize, &'static str, Vec<f64>, Vec<f64>, Vec<[f64; 3]>)> {
+        self.arm
+            .outlines()
+            .into_iter()
+            .map(|o| {
+                let points = o.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+                (o.link, o.kind, o.sizes, homogeneous(&o.local), points)
+            })
+            .collect()
+    }
+
     #[getter]
     fn self_collision(&self) -> bool {
         self.arm.self_collision()
