@@ -57,6 +57,23 @@ mod tests {
     }
 
     #[test]
+    fn outlines_give_each_shape_as_the_urdf_places_it() {
+        let arm = arm();
+        let outlines = arm.outlines();
+        // the torso is fixed to the base: only the upper arm and forearm move
+        assert_eq!(outlines.len(), 2);
+        let fore = &outlines[1];
+        assert_eq!(arm.chain.links[fore.link].name, "forearm");
+        assert_eq!(fore.kind, "capsule");
+        assert!((fore.sizes[0] - 0.022).abs() < 1e-15 && (fore.sizes[1] - 0.171).abs() < 1e-15);
+        // the capsule's axis (z in its own frame) lies along the link's x, centred 8.55 cm out
+        let centre = fore.local * nalgebra::Point3::origin();
+        let axis = fore.local * Vector3::z();
+        assert!((centre - nalgebra::Point3::new(0.0855, 0.0, 0.0)).norm() < 1e-12);
+        assert!((axis - Vector3::x()).norm() < 1e-12);
+    }
+
+    #[test]
     fn forearm_capsule_against_boxes_at_known_distances() {
         let arm = arm();
         // At q = 0 the forearm axis runs along x from 0.111 to 0.282 at y = -0.111, z = 0, radius 0.022.
