@@ -187,6 +187,21 @@ class Task:
         contact_weight: float,
     ) -> Task: ...
     def probe_trial(self, config: NacConfig, normals: _F64) -> tuple[_F64, float, list[_F64]]: ...
+    def score_many(self, config: NacConfig, means: _F64) -> _F64: ...
+    def test(self, config: NacConfig, means: _F64) -> tuple[bool, float, float]: ...
+    def result_of(
+        self,
+        config: NacConfig,
+        means: _F64,
+        success: bool,
+        rewards: list[float],
+        evaluation_trials: list[int],
+        evaluation_rewards: list[float],
+        evaluation_ds_distances: list[float],
+        trials: int,
+        updates: int,
+        wall_time: float,
+    ) -> LearningResult: ...
 
 @final
 class LearningResult:

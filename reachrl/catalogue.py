@@ -19,4 +19,5 @@ EXPERIMENT_TASKS: dict[str, TaskName] = {
     "variants": "box",
     "clearance": "box",
     "convergence": "box",
+    "optimisers": "box",
 }

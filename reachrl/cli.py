@@ -48,6 +48,8 @@ experiments (the paper's section 3, synthetic demonstrations):
   convergence beyond the paper: the box task with the convergence stop for
             several weights of a reward term that scores the dynamical
             system's path, 12 runs each
+  optimisers beyond the paper: PI-BB, PoWER and CMA-ES beside the NAC on
+            the same tasks, rollouts and budget
   all       all of the above, each under OUT/<name>"""
 
 
@@ -205,6 +207,8 @@ def _describe(name: str, s: dict) -> str:
         return "convergence (box task)\n" + "\n".join(line(f"w = {k}", v) for k, v in s["weights"].items())
     if name == "clearance":
         return "clearance (box task)\n" + "\n".join(line(k, v) for k, v in s["rules"].items())
+    if name == "optimisers":
+        return "optimisers\n" + "\n".join(line(f"{g}, {m}", st) for g, per in s["groups"].items() for m, st in per.items())
     return f"{name}\n" + line("all starts", s["overall"])
 
 

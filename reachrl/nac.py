@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from . import _core
 from ._defaults import DEFAULTS, OPTIONS
 from .learning_result import LearningResult
 from .task import RewardKind, Task
+
+if TYPE_CHECKING:
+    from .policy_search import Method, MethodConfig
 
 ExplorationKind = Literal["episode", "step"]
 StepRule = Literal["fisher", "plain"]
@@ -254,11 +257,24 @@ def _seed(value: Any, name: str) -> int:
     return int(value)
 
 
-def learn(task: Task, config: NACConfig | None = None, seed: int = 0, learner: int = 0) -> LearningResult:
+def learn(
+    task: Task,
+    config: NACConfig | None = None,
+    seed: int = 0,
+    learner: int = 0,
+    method: Method = "nac",
+    settings: MethodConfig | None = None,
+) -> LearningResult:
     """Run one learner on ``task`` with the GIL released.
 
     Randomness comes from per-trial streams seeded by ``(seed, learner,
     trial)``: the same arguments give the same result bit for bit.
+
+    ``method`` is the paper's episodic Natural Actor-Critic ("nac") or a
+    black-box policy search over the same means, rollouts, reward and
+    success test ("pibb", "power", "cmaes"; see :mod:`reachrl.policy_search`),
+    configured by ``settings`` (its ``PIBBConfig``, ``PoWERConfig`` or
+    ``CMAESConfig``; default: the method's defaults).
 
     Returns
     -------
@@ -270,8 +286,55 @@ def learn(task: Task, config: NACConfig | None = None, seed: int = 0, learner: i
     if not isinstance(task, Task):
         raise ValueError(f"task must be a reachrl.Task, got {type(task).__name__}")
     seed, learner = _seed(seed, "seed"), _seed(learner, "learner")
+    if method != "nac":
+        from .policy_search import search
+
+        return search(task, config, method, settings, seed, learner)
+    if settings is not None:
+        raise ValueError("settings are for the black-box methods; the NAC's are its NACConfig")
     r = _core.learn(task._core(config), config._core(), seed, learner)
     return LearningResult._from_core(r, task, seed, learner)
+
+
+def _search_many(
+    task_list: list[Task],
+    cfg_list: list[NACConfig],
+    seed_list: list[int],
+    ids: list[int],
+    method: Method,
+    settings: MethodConfig | None,
+    progress: bool,
+    description: str,
+    on_result: Callable[[int, LearningResult], None] | None,
+) -> list[LearningResult]:
+    from .policy_search import search
+
+    results: list[LearningResult | None] = [None] * len(task_list)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(task_list), desc=description, unit="learner", leave=False)
+    trials = [0]
+
+    def tick(n: int) -> None:
+        trials[0] += n
+        if bar is not None:
+            bar.set_postfix(trials=trials[0], refresh=True)
+
+    try:
+        for i, (t, c, s, learner) in enumerate(zip(task_list, cfg_list, seed_list, ids)):
+            results[i] = search(t, c, method, settings, s, learner, on_trials=tick)
+            if on_result is not None:
+                on_result(i, results[i])  # type: ignore[arg-type]
+            if bar is not None:
+                bar.update(1)
+    except KeyboardInterrupt:
+        raise Interrupted(results) from None
+    finally:
+        if bar is not None:
+            bar.close()
+    return [r for r in results if r is not None]
 
 
 def _per_learner(value: Any, n: int, kind: type, name: str) -> list[Any]:
@@ -336,6 +399,8 @@ def learn_many(
     on_result: Callable[[int, LearningResult], None] | None = None,
     executor: Any = None,
     chunk_size: int | None = None,
+    method: Method = "nac",
+    settings: MethodConfig | None = None,
 ) -> list[LearningResult]:
     """Run many independent learners in parallel (rayon, GIL released).
 
@@ -365,11 +430,19 @@ def learn_many(
     worker that dies has its chunk re-run elsewhere (see
     ``docs/distributed.md``).
 
+    ``method`` and ``settings`` choose the learner as in :func:`learn`. The
+    black-box methods run their learners one after another here, each
+    scoring a generation's samples in parallel in the core.
+
     Returns
     -------
     list of LearningResult
     """
     task_list, cfg_list, seed_list, ids = _learners(tasks, config, runs, seed, learners, seeds, allow_duplicates)
+    if method != "nac":
+        if executor is not None:
+            raise ValueError(f"only the NAC runs on a Dask cluster for now, not {method!r}")
+        return _search_many(task_list, cfg_list, seed_list, ids, method, settings, progress, description, on_result)
     if threads is not None and (
         isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (1 <= threads <= 4096)
     ):

@@ -390,6 +390,43 @@ def variant_bars(rows: Mapping[str, Mapping[str, Any]], path: PathArg = None) ->
     return fig
 
 
+def optimiser_bars(table: Mapping[str, Mapping[str, Mapping[str, Any]]], path: PathArg = None) -> Figure:
+    """Median trials (bars) and runs solved (labels) per method and task:
+    the comparison of the NAC with the black-box methods.
+
+    Returns
+    -------
+    Figure
+    """
+    groups = list(table)
+    methods = list(next(iter(table.values())))
+    fig, ax = plt.subplots(figsize=(max(8, 1.1 * len(groups)), 4))
+    width = 0.8 / len(methods)
+    for m, method in enumerate(methods):
+        x = np.arange(len(groups)) + (m - (len(methods) - 1) / 2) * width
+        med = [table[g][method]["median_trials"] for g in groups]
+        bars = ax.bar(x, med, width, label=method)
+        for b, g in zip(bars, groups):
+            st = table[g][method]
+            ax.text(
+                b.get_x() + b.get_width() / 2,
+                b.get_height(),
+                f"{st['solved']}/{st['runs']}",
+                ha="center",
+                va="bottom",
+                fontsize=6,
+            )
+    ax.set_xticks(np.arange(len(groups)), groups, rotation=30, ha="right", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("median trials (log)")
+    ax.set_title("policy search methods on the same task, rollouts and budget (labels: runs solved)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
 # -- a user's task (reachrl learn) ----------------------------------------------
 def _draw_shape(ax: Axes3D, shape: Any, color: str, alpha: float) -> None:
     """Any obstacle or forbidden volume: boxes as faces, round shapes as surfaces."""

@@ -268,6 +268,30 @@ def convergence(s: Summaries) -> str:
     return _table(header, rows)
 
 
+def optimisers(s: Summaries) -> str:
+    """Each policy-search method on the same tasks and budget."""
+    table = s["optimisers"]["groups"]
+    methods = list(next(iter(table.values())))
+    rows = []
+    for label, per in table.items():
+        rows.append(
+            [label] + [f"{_solved(per[m])}, {_n(per[m]['median_trials'])} / {_n(per[m]['mean_trials'])}" for m in methods]
+        )
+    rows.append(
+        ["mean wall time a learner, box ds+rl"] + [f"{1000 * table['box ds+rl'][m]['mean_wall_time_s']:.0f} ms" for m in methods]
+    )
+    return _table(["task (runs)", *[f"{m}: solved, median / mean trials" for m in methods]], rows)
+
+
+def optimiser_tuning(s: Summaries) -> str:
+    """The grid each black-box method's main setting was chosen from."""
+    rows = []
+    for method, t in s["optimisers"]["tuning"].items():
+        tried = "; ".join(f"{v}: {st['solved']}/{st['runs']}, mean {_n(st['mean_trials'])}" for v, st in t["values"].items())
+        rows.append([method, t["setting"], tried, str(t["chosen"])])
+    return _table(["method", "setting", "tried (solved, mean trials; box task, ds+rl and rl, other seeds)", "chosen"], rows)
+
+
 #: Every generated table, by the name its markers use.
 TABLES: dict[str, Callable[[Summaries], str]] = {
     "overview": overview,
@@ -282,6 +306,8 @@ TABLES: dict[str, Callable[[Summaries], str]] = {
     "fig13": fig13,
     "clearance": clearance,
     "convergence": convergence,
+    "optimisers": optimisers,
+    "optimiser-tuning": optimiser_tuning,
 }
 
 _MARK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report:(?P=name) -->)", re.S)

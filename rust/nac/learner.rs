@@ -246,17 +246,61 @@ impl<'a> Learner<'a> {
     fn noisy_trial(&mut self, normal: impl FnMut() -> f64) -> f64 {
         let b = &*self.task.basis;
         self.noise.draw(b, &self.m, &mut self.r_cmd, normal);
-        self.rollout(Mode::Modulation, Command::Noisy, Record::Trial);
-        let mut r = self.reward(Command::Noisy, Record::Trial);
-        if self.cfg.ds_weight() > 0.0 {
-            // the success test rolls its own path into the test record later
-            self.rollout(Mode::Ds, Command::Noisy, Record::Test);
-            r = self.with_ds_term(r, self.test_traj.final_distance(&self.task.goal));
-        }
+        let r = self.score_command();
         for cr in &mut self.critics {
             cr.fill_basis(&self.noise, b, self.cfg.gamma_d);
         }
         r
+    }
+
+    /// A trial's reward of the command in `r_cmd`: its modulation-only
+    /// rollout scored by the task, with the dynamical-system term.
+    fn score_command(&mut self) -> f64 {
+        self.rollout(Mode::Modulation, Command::Noisy, Record::Trial);
+        let r = self.reward(Command::Noisy, Record::Trial);
+        if self.cfg.ds_weight() > 0.0 {
+            // the success test rolls its own path into the test record later
+            self.rollout(Mode::Ds, Command::Noisy, Record::Test);
+            self.with_ds_term(r, self.test_traj.final_distance(&self.task.goal))
+        } else {
+            r
+        }
+    }
+
+    /// The reward of a trial whose command is the modulation of the means
+    /// `theta` (K x s, row-major): with episode exploration, the NAC trial
+    /// of exploration `theta - means` scores exactly this. What a
+    /// black-box optimiser's sample costs.
+    pub fn score(&mut self, theta: &[f64]) -> f64 {
+        self.task.basis.modulation_into(theta, &mut self.r_cmd);
+        self.score_command()
+    }
+
+    /// Takes `theta` as the means and runs the success test and the
+    /// noise-free evaluation: (success, reward, DS test distance).
+    pub fn test(&mut self, theta: &[f64]) -> (bool, f64, f64) {
+        self.theta.copy_from_slice(theta);
+        self.task.basis.modulation_into(&self.theta, &mut self.m);
+        let success = self.success_test();
+        let (r, ds) = self.evaluate();
+        (success, r, ds)
+    }
+
+    /// The result of a run that another optimiser drove over this task:
+    /// the final rollouts of `theta` and the record it kept.
+    pub fn result_of(mut self, theta: &[f64], success: bool, record: RunRecord) -> LearningResult {
+        self.theta.copy_from_slice(theta);
+        let log = Log {
+            rewards: record.rewards,
+            evaluations: record.evaluations,
+            evaluation_ds_distances: record.evaluation_ds_distances,
+            trials: record.trials,
+            updates: record.updates,
+            cancelled: false,
+        };
+        let mut result = self.finish(success, log, Instant::now());
+        result.wall_time = record.wall_time;
+        result
     }
 
     /// The actor's step length for a settled critic (eq 30).
@@ -417,6 +461,16 @@ impl<'a> Learner<'a> {
             cancelled: log.cancelled,
         }
     }
+}
+
+/// What another optimiser recorded of its run, for [`Learner::result_of`].
+pub struct RunRecord {
+    pub rewards: Vec<f64>,
+    pub evaluations: Vec<(usize, f64)>,
+    pub evaluation_ds_distances: Vec<f64>,
+    pub trials: usize,
+    pub updates: usize,
+    pub wall_time: f64,
 }
 
 /// What a run records as it goes.

@@ -13,6 +13,7 @@
 mod basis;
 mod config;
 mod critic;
+mod evaluation;
 mod exploration;
 mod learner;
 mod result;
@@ -23,8 +24,9 @@ pub use config::{
     CriticKind, Exploration, LearnMode, NacConfig, StepRule, Stop, CONVERGENCE_DS_WEIGHT,
     DEFAULT_SIGMA_MIN, MAX_SIGMA_MIN,
 };
+pub use evaluation::score_many;
 pub use exploration::trial_seed;
-pub use learner::{learn, Learner, Probe};
+pub use learner::{learn, Learner, Probe, RunRecord};
 pub use result::LearningResult;
 pub use task::{Reward, Task, TaskScene, DEFAULT_CONTACT_WEIGHT, MAX_WEIGHT};
 

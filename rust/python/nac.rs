@@ -4,7 +4,10 @@
 use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -13,7 +16,9 @@ use super::robot::{PyRobot, PyScene};
 use super::{choice, matrix, slice, to_py};
 use crate::collision::Scene;
 use crate::ds::Trajectory;
-use crate::nac::{self, Learner, LearningResult, ModulationBasis, NacConfig, Reward, Task};
+use crate::nac::{
+    self, Learner, LearningResult, ModulationBasis, NacConfig, Reward, RunRecord, Task,
+};
 
 /// Every constant of the learner; see reachrl.NACConfig.
 #[pyclass(name = "NacConfig", module = "reachrl._core", frozen)]
@@ -177,6 +182,96 @@ impl PyTask {
                 .map(|p| PyArray1::from_vec(py, p))
                 .collect(),
         ))
+    }
+
+    /// The rewards of P sets of means (P, K, s), scored in parallel with the GIL released.
+    fn score_many<'py>(
+        &self,
+        py: Python<'py>,
+        config: &PyNacConfig,
+        means: PyReadonlyArray3<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let b = &self.inner.basis;
+        let shape = means.shape();
+        if shape[1] != b.k || shape[2] != b.s {
+            return Err(PyValueError::new_err(format!(
+                "means must have shape (P, {}, {}), got {shape:?}",
+                b.k, b.s
+            )));
+        }
+        let data = means
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("means must be C-contiguous"))?
+            .to_vec();
+        let (t, c) = (self.inner.clone(), config.inner.clone());
+        let scores = py
+            .detach(move || nac::score_many(&t, &c, &data))
+            .map_err(to_py)?;
+        Ok(PyArray1::from_vec(py, scores))
+    }
+
+    /// The success test and noise-free evaluation of means (K, s): (success, reward, DS distance).
+    fn test(
+        &self,
+        config: &PyNacConfig,
+        means: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<(bool, f64, f64)> {
+        let mut learner = Learner::new(&self.inner, &config.inner).map_err(to_py)?;
+        let theta = self.means("means", &means)?;
+        Ok(learner.test(&theta))
+    }
+
+    /// The result of a run another optimiser drove: the final rollouts of `means`.
+    #[pyo3(signature = (config, means, success, rewards, evaluation_trials, evaluation_rewards, evaluation_ds_distances, trials, updates, wall_time))]
+    #[allow(clippy::too_many_arguments)]
+    fn result_of(
+        &self,
+        config: &PyNacConfig,
+        means: PyReadonlyArray2<'_, f64>,
+        success: bool,
+        rewards: Vec<f64>,
+        evaluation_trials: Vec<usize>,
+        evaluation_rewards: Vec<f64>,
+        evaluation_ds_distances: Vec<f64>,
+        trials: usize,
+        updates: usize,
+        wall_time: f64,
+    ) -> PyResult<PyLearningResult> {
+        let learner = Learner::new(&self.inner, &config.inner).map_err(to_py)?;
+        let theta = self.means("means", &means)?;
+        let record = RunRecord {
+            rewards,
+            evaluations: evaluation_trials
+                .into_iter()
+                .zip(evaluation_rewards)
+                .collect(),
+            evaluation_ds_distances,
+            trials,
+            updates,
+            wall_time,
+        };
+        let result = learner.result_of(&theta, success, record);
+        Ok(PyLearningResult::new(result, &self.inner.basis))
+    }
+}
+
+impl PyTask {
+    /// A (K, s) table of finite means as the core's row-major vector.
+    fn means(&self, name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<f64>> {
+        let b = &self.inner.basis;
+        if a.shape() != [b.k, b.s] {
+            return Err(PyValueError::new_err(format!(
+                "{name} must have shape ({}, {}), got {:?}",
+                b.k,
+                b.s,
+                a.shape()
+            )));
+        }
+        let v: Vec<f64> = a.as_array().iter().copied().collect();
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!("{name} must be finite")));
+        }
+        Ok(v)
     }
 }
 
