@@ -14,7 +14,9 @@ to the file. ::
     [[scene.obstacles]]  # type = "box" | "sphere" | "cylinder" | "capsule";
                          # center; size | radius, length; rpy; name
     [[scene.forbidden]]  # the same shapes, tested on the hand point
-    [learning]           # any NACConfig field; learners, threads, seed
+    [learning]           # any NACConfig field; learners, threads, seed;
+                         # method = "nac" | "pibb" | "power" | "cmaes"
+    [learning.pibb]      # the method's settings (PIBBConfig, PoWERConfig, CMAESConfig)
 
 :func:`load_task` reads it into a :class:`TaskSetup`, the ``reachrl check``
 and ``reachrl learn`` commands' input. Every error names the file, the
@@ -39,6 +41,7 @@ from .demos import Demonstrations
 from .ds import DynamicalSystem
 from .gmr import GMR, REG_COVAR
 from .nac import NACConfig
+from .policy_search import MethodConfig
 from .robot import Robot
 from .scene import Box, Capsule, Cylinder, Scene, Shape, Sphere
 from .task import RewardKind, Task
@@ -86,6 +89,10 @@ class TaskSetup:
         The learners' seed.
     settings : dict
         The file's tables with paths made absolute: what the results record.
+    method : str
+        The learner (``[learning] method``: "nac", "pibb", "power" or "cmaes").
+    method_settings : PIBBConfig, PoWERConfig, CMAESConfig or None
+        A black-box method's ``[learning.<method>]`` table.
     """
 
     path: Path
@@ -97,6 +104,8 @@ class TaskSetup:
     threads: int | None
     seed: int
     settings: dict[str, Any]
+    method: str = "nac"
+    method_settings: MethodConfig | None = None
 
     @property
     def joint_names(self) -> list[str]:
@@ -318,6 +327,29 @@ def _scene(file: Path, data: Any) -> Scene:
     return Scene(groups["obstacles"], groups["forbidden"])
 
 
+def _method(t: _Table) -> tuple[str, MethodConfig | None]:
+    """``method`` and its ``[learning.<method>]`` settings."""
+    from .policy_search import METHODS, method_config
+
+    method = t.get("method", str, "nac")
+    if method not in METHODS:
+        raise t.error("method", f"expected one of {list(METHODS)}, got {method!r}")
+    for other in METHODS:
+        if other != method and isinstance(t.data.get(other), dict):
+            raise t.error(other, f"settings for {other!r}, but method = {method!r}")
+    if method == "nac":
+        if isinstance(t.data.get("nac"), dict):
+            raise t.error("nac", "the NAC's settings are the keys of [learning] itself")
+        return method, None
+    table = t.raw(method) if t.has(method) else {}
+    if not isinstance(table, dict):
+        raise t.error(method, f"expected a table [learning.{method}], got {table!r}")
+    try:
+        return method, method_config(method, table)
+    except ValueError as exc:
+        raise TaskFileError(f"{t.file}: [learning.{method}] {exc}") from None
+
+
 def _learning(t: _Table) -> tuple[NACConfig, int, int | None, int]:
     learners = t.get("learners", int, DEFAULT_LEARNERS)
     if not 1 <= learners <= 100_000:
@@ -328,7 +360,9 @@ def _learning(t: _Table) -> tuple[NACConfig, int, int | None, int]:
     seed = t.get("seed", int, 0)
     if not 0 <= seed < 2**64:
         raise t.error("seed", f"expected a non-negative integer below 2**64, got {seed!r}")
-    nac = {k: v for k, v in t.data.items() if k not in ("learners", "threads", "seed")}
+    from .policy_search import METHODS
+
+    nac = {k: v for k, v in t.data.items() if k not in ("learners", "threads", "seed", "method", *METHODS)}
     try:
         config = _nac(nac, NACConfig(), section="learning")
     except ConfigError as exc:
@@ -412,7 +446,9 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         raise task_t.error("reward", "'forbidden' needs [[scene.forbidden]] volumes")
     name = task_t.get("name", str, file.stem)
     task_t.finish()
-    config, learners, threads, seed = _learning(_Table(file, "learning", data.get("learning", {})))
+    learning = _Table(file, "learning", data.get("learning", {}))
+    method, method_settings = _method(learning)
+    config, learners, threads, seed = _learning(learning)
 
     basis = model.modulation_basis(ds.times)
     task = Task(basis, start, goal, ds, robot, scene, reward=reward, name=name)
@@ -426,4 +462,7 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         "seed": seed,
     }
     settings["model"] = {**settings.get("model", {}), "n_components_fitted": model.n_components}
-    return TaskSetup(file, task, config, demos, model, learners, threads, seed, _jsonable(settings))
+    if method_settings is not None:
+        settings["learning"][method] = {f.name: getattr(method_settings, f.name) for f in fields(method_settings)}
+    settings["learning"]["method"] = method
+    return TaskSetup(file, task, config, demos, model, learners, threads, seed, _jsonable(settings), method, method_settings)

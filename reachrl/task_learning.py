@@ -182,6 +182,8 @@ def learn_task(
             description=f"learning {setup.task.name}",
             on_result=saved,
             executor=executor,
+            method=setup.method,  # type: ignore[arg-type]
+            settings=setup.method_settings,
         )
     wall = time.perf_counter() - t0
     results = [LearningResult.load(store.path(k)) for k in keys]

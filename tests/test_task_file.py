@@ -164,6 +164,25 @@ rpy = [1.5708, 0.0, 0.0]
     assert s.task.scene.forbidden[0].name == "keep out" and s.task.scene.in_forbidden([0.55, 0.0, 0.31])
 
 
+def test_a_task_file_chooses_a_black_box_method(tmp_path):
+    path = variant(tmp_path, "max_trials = 3000", 'max_trials = 3000\nmethod = "pibb"\n\n[learning.pibb]\nsamples = 12')
+    s = load_task(path)
+    assert s.method == "pibb" and s.method_settings.samples == 12
+    assert s.settings["learning"]["pibb"]["samples"] == 12
+    out = tmp_path / "out"
+    assert main(["learn", str(path), "--out", str(out), "--learners", "1", "--no-progress", "--no-figures"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] and summary["settings"]["learning"]["method"] == "pibb"
+    for old, new, message in [
+        ("max_trials = 3000", 'max_trials = 3000\nmethod = "ga"', r"\[learning\] method: expected one of"),
+        ("max_trials = 3000", 'max_trials = 3000\nmethod = "pibb"\n\n[learning.pibb]\nsample = 3', r"\[learning.pibb\] unknown"),
+        ("max_trials = 3000", "max_trials = 3000\n\n[learning.cmaes]\nsigma0 = 2.0", r"\[learning\] cmaes: settings for 'cmaes'"),
+        ("max_trials = 3000", 'max_trials = 3000\nmethod = "power"\n\n[learning.power]\nbest = 0', r"PoWERConfig.best"),
+    ]:
+        with pytest.raises(TaskFileError, match=message):
+            load_task(variant(tmp_path, old, new, name="bad.toml"))
+
+
 def test_the_example_files_are_what_their_script_writes(tmp_path):
     script = ROOT / "examples" / "tasks" / "make_arm7.py"
     copy = tmp_path / "repo"

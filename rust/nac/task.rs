@@ -185,6 +185,22 @@ impl Obstruction for TaskScene<'_> {
             TaskScene::Arm(a) => a.check_start(q),
         }
     }
+
+    // The arm's subset memo shares link poses and verdicts between the
+    // subsets `slide` tries; the learner's rollouts get it too.
+    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
+        match self {
+            TaskScene::Free(u) => u.begin_subsets(xs, cand),
+            TaskScene::Arm(a) => a.begin_subsets(xs, cand),
+        }
+    }
+
+    fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
+        match self {
+            TaskScene::Free(u) => u.blocks_subset(trial, mask, first_moved),
+            TaskScene::Arm(a) => a.blocks_subset(trial, mask, first_moved),
+        }
+    }
 }
 
 impl TaskScene<'_> {
