@@ -201,15 +201,26 @@ def default_config(task: TaskName) -> Config:
     return merge(Config(task=task), tomllib.loads(text))
 
 
+def read_toml(path: str | os.PathLike[str], what: str, error: type[ConfigError] = ConfigError) -> dict[str, Any]:
+    """The tables of a TOML file; a missing file is a FileNotFoundError
+    naming it as ``what``, invalid TOML an ``error``.
+
+    Returns
+    -------
+    dict
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"no {what} {os.fspath(path)!r}")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{p}: not valid TOML: {exc}") from None
+
+
 def load_config(path: str | os.PathLike[str], task: TaskName | None = None) -> Config:
     """Read a TOML file over the defaults of its task (``task = ...`` in the
     file, else the ``task`` argument, else "box")."""
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"no config file {str(p)!r}")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML: {exc}") from None
+    data = read_toml(path, "config file")
     name = data.get("task", task or "box")
     return merge(default_config(name), data)

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike  # noqa: E402
 from .demos import Demonstrations  # noqa: E402
 from .ds import DynamicalSystem, gamma, joint_limit_factor  # noqa: E402
 from .gmr import GMR  # noqa: E402
-from .scene import Box  # noqa: E402
+from .scene import Box, rotation  # noqa: E402
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -164,13 +164,7 @@ def _draw_box(ax: Axes3D, box: Box, color: str, alpha: float = 0.25) -> None:
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     h = np.asarray(box.size, dtype=float) / 2
-    r, p, y = box.rpy
-    cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-    R = (
-        np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-        @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-        @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    )
+    R = rotation(box.rpy)
     corners = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * h
     pts = corners @ R.T + np.asarray(box.center)
     faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
@@ -442,13 +436,7 @@ def _draw_shape(ax: Axes3D, shape: Any, color: str, alpha: float) -> None:
         R = np.eye(3)
     elif isinstance(shape, (Cylinder, Capsule)):
         pts = np.stack([shape.radius * np.cos(u), shape.radius * np.sin(u), (v - 0.5) * shape.length], axis=-1)
-        r, p, y = shape.rpy
-        cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-        R = (
-            np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-            @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-            @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-        )
+        R = rotation(shape.rpy)
     else:
         return
     w = pts @ R.T + np.asarray(shape.center)

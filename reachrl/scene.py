@@ -24,6 +24,22 @@ Vec3 = tuple[float, float, float]
 BodySpec = tuple[str, str, list[float], Vec3, Vec3]
 
 
+def rotation(rpy: Sequence[float]) -> np.ndarray:
+    """The rotation matrix of URDF roll-pitch-yaw angles, ``Rz(yaw) Ry(pitch) Rx(roll)``.
+
+    Returns
+    -------
+    (3, 3) array
+    """
+    r, p, y = rpy
+    cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
+    return (
+        np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+        @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+        @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    )
+
+
 def _vec3(value: Sequence[float], name: str) -> Vec3:
     try:
         arr = np.asarray(value, dtype=np.float64)

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -36,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ._arrays import Float
-from .config import ConfigError, DSConfig, _build, _nac
+from .config import ConfigError, DSConfig, _build, _nac, read_toml
 from .demos import Demonstrations
 from .ds import DynamicalSystem
 from .gmr import GMR, REG_COVAR
@@ -399,13 +398,8 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
     TaskFileError
         For anything in it that cannot be used, with the file, table and key named.
     """
+    data = read_toml(path, "task file", TaskFileError)
     file = Path(path).resolve()
-    if not file.is_file():
-        raise FileNotFoundError(f"no task file {os.fspath(path)!r}")
-    try:
-        data = tomllib.loads(file.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise TaskFileError(f"{file}: not valid TOML: {exc}") from None
     unknown = sorted(set(data) - set(TABLES))
     if unknown:
         raise TaskFileError(f"{file}: unknown table(s) {unknown}; known: {list(TABLES)}")

@@ -25,7 +25,7 @@ import numpy as np
 
 from .ds import Trajectory
 from .results import write_text
-from .scene import Box, Capsule, Cylinder, Scene, Shape, Sphere
+from .scene import Box, Capsule, Cylinder, Scene, Shape, Sphere, rotation
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -51,16 +51,6 @@ COLOURS = {
 
 
 # -- convex bodies as triangle meshes ----------------------------------------
-def _rotation(rpy: Sequence[float]) -> np.ndarray:
-    r, p, y = rpy
-    cz, sz, cy, sy, cx, sx = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-    return (
-        np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-        @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-        @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    )
-
-
 def _round_points(radius: float, z_half: float, caps: bool, around: int = 16, rings: int = 4) -> np.ndarray:
     """Points of a sphere (z_half 0), capsule (caps) or cylinder along z."""
     phi = np.linspace(0, 2 * np.pi, around, endpoint=False)
@@ -117,12 +107,12 @@ def _hull_faces(points: np.ndarray) -> np.ndarray:
 def _scene_body(shape: Shape) -> tuple[np.ndarray, np.ndarray]:
     """World points and hull faces of an obstacle or forbidden volume."""
     if isinstance(shape, Box):
-        local, R = shape_points("box", shape.size), _rotation(shape.rpy)
+        local, R = shape_points("box", shape.size), rotation(shape.rpy)
     elif isinstance(shape, Sphere):
         local, R = shape_points("sphere", [shape.radius]), np.eye(3)
     elif isinstance(shape, (Capsule, Cylinder)):
         kind = "capsule" if isinstance(shape, Capsule) else "cylinder"
-        local, R = shape_points(kind, [shape.radius, shape.length]), _rotation(shape.rpy)
+        local, R = shape_points(kind, [shape.radius, shape.length]), rotation(shape.rpy)
     else:
         raise ValueError(f"cannot draw {type(shape).__name__}")
     return local @ R.T + np.asarray(shape.center), _hull_faces(local)

@@ -39,3 +39,17 @@ def test_shapes_keep_their_fields_as_tuples_of_floats():
     b = Box(center=np.array([1, 2, 3]), size=[1, 1, 1])
     assert b.center == (1.0, 2.0, 3.0) and all(isinstance(x, float) for x in b.size)
     assert Capsule([0, 0, 0], 0.1, 0.0).length == 0.0
+
+
+def test_the_drawings_rotation_is_the_cores():
+    """``rotation`` (the figures' and the view's) places a box's corners where
+    the core's collision test finds the box."""
+    from reachrl.scene import rotation
+
+    np.testing.assert_allclose(rotation([0.0, 0.0, np.pi / 2]) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-15)
+    box = Box(center=(0.1, -0.2, 0.3), size=(0.4, 0.1, 0.02), rpy=(0.3, -0.7, 1.1), name="slab")
+    scene = Scene(forbidden=[box])
+    R = rotation(box.rpy)
+    for corner in np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * box.half_extents:
+        assert scene.in_forbidden(R @ (0.98 * corner) + box.center)
+        assert not scene.in_forbidden(R @ (1.05 * corner) + box.center)
