@@ -168,11 +168,16 @@ impl Arm {
         pose: &Isometry3<f64>,
         scene: &Scene,
     ) -> bool {
-        let aabb = ls.shape.aabb(pose);
-        scene
-            .obstacles
-            .iter()
-            .any(|ob| aabb.intersects(&ob.aabb) && touching(pose, &ls.shape, &ob.pose, &ob.shape))
+        // The shape's own box is computed once, and only when some obstacle
+        // is not already ruled out by a cheaper bound.
+        let mut aabb = None;
+        scene.obstacles.iter().any(|ob| {
+            !ls.shape.surely_apart(pose, &ob.aabb)
+                && aabb
+                    .get_or_insert_with(|| ls.shape.aabb(pose))
+                    .intersects(&ob.aabb)
+                && touching(pose, &ls.shape, &ob.pose, &ob.shape)
+        })
     }
 
     /// A reusable collision checker of this arm in `scene`, with its own pose buffer.

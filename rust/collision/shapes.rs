@@ -1,7 +1,7 @@
 //! Collision shapes as parry sees them, and the exact pair tests.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::bounding_volume::{Aabb, BoundingSphere, BoundingVolume};
 use parry3d_f64::query::{self, PointQuery};
 use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape};
 
@@ -26,8 +26,10 @@ pub(crate) enum ParryShape {
     Ball(Ball),
     Capsule(Segment, f64),
     Cylinder(Cylinder),
-    /// A mesh's convex hull; GJK handles it like any convex polytope.
-    Hull(ConvexPolyhedron),
+    /// A mesh's convex hull, with a sphere around it: GJK handles the hull
+    /// like any convex polytope, but its bounding box and support points cost
+    /// a pass over every vertex, which the sphere spares far obstacles.
+    Hull(ConvexPolyhedron, BoundingSphere),
 }
 
 impl ParryShape {
@@ -64,12 +66,14 @@ impl ParryShape {
                 positive("cylinder radius", *radius)?,
             )),
             Primitive::ConvexHull { points } => {
-                ParryShape::Hull(ConvexPolyhedron::from_convex_hull(points).ok_or_else(|| {
+                let hull = ConvexPolyhedron::from_convex_hull(points).ok_or_else(|| {
                     invalid(format!(
                         "the convex hull of {} mesh vertices is degenerate (flat or a line)",
                         points.len()
                     ))
-                })?)
+                })?;
+                let sphere = hull.compute_local_bounding_sphere();
+                ParryShape::Hull(hull, sphere)
             }
         })
     }
@@ -93,7 +97,7 @@ impl ParryShape {
             ParryShape::Ball(b) => ("sphere", vec![b.radius], vec![]),
             ParryShape::Capsule(seg, r) => ("capsule", vec![*r, seg.length()], vec![]),
             ParryShape::Cylinder(c) => ("cylinder", vec![c.radius, 2.0 * c.half_height], vec![]),
-            ParryShape::Hull(h) => ("hull", vec![], h.points().to_vec()),
+            ParryShape::Hull(h, _) => ("hull", vec![], h.points().to_vec()),
         }
     }
 
@@ -104,7 +108,7 @@ impl ParryShape {
             ParryShape::Ball(s) => s,
             ParryShape::Capsule(s, _) => s,
             ParryShape::Cylinder(s) => s,
-            ParryShape::Hull(s) => s,
+            ParryShape::Hull(s, _) => s,
         }
     }
 
@@ -125,6 +129,19 @@ impl ParryShape {
                 Aabb::new(a.inf(&b), a.sup(&b)).loosened(*r)
             }
             _ => self.core().compute_aabb(pose),
+        }
+    }
+
+    /// True when a cheap bound proves the shape at `pose` cannot reach the
+    /// box `aabb`: a hull's bounding sphere lies wholly outside it. False
+    /// says nothing (the exact tests decide), so verdicts never change.
+    pub(crate) fn surely_apart(&self, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
+        match self {
+            ParryShape::Hull(_, sphere) => {
+                let centre = pose * sphere.center();
+                aabb.distance_to_local_point(&centre, true) > sphere.radius()
+            }
+            _ => false,
         }
     }
 
@@ -218,4 +235,54 @@ pub(crate) fn separation(
     b: &ParryShape,
 ) -> f64 {
     (core_distance(pa, a, pb, b) - a.margin() - b.margin()).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Translation3, UnitQuaternion};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    #[test]
+    fn a_hulls_sphere_rules_out_only_what_cannot_touch() {
+        // a 10 x 4 x 2 cm brick as a mesh hull, against a 6 cm cube
+        let points: Vec<Point3<f64>> = [-1.0, 1.0]
+            .iter()
+            .flat_map(|&x| [-1.0, 1.0].map(move |y| (x, y)))
+            .flat_map(|(x, y)| [-1.0, 1.0].map(move |z| Point3::new(0.05 * x, 0.02 * y, 0.01 * z)))
+            .collect();
+        let hull = ParryShape::new(&Primitive::ConvexHull { points }).unwrap();
+        let cube = ParryShape::new(&Primitive::Box {
+            half_extents: Vector3::repeat(0.03),
+        })
+        .unwrap();
+        let at = Isometry3::identity();
+        let cube_box = cube.aabb(&at);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut ruled_out, mut touching_seen) = (0, 0);
+        for _ in 0..5000 {
+            let t = Vector3::from_fn(|_, _| rng.random_range(-0.15..0.15));
+            let r = UnitQuaternion::from_euler_angles(
+                rng.random::<f64>() * 6.3,
+                rng.random::<f64>() * 6.3,
+                rng.random::<f64>() * 6.3,
+            );
+            let pose = Isometry3::from_parts(Translation3::from(t), r);
+            let touches = touching(&pose, &hull, &at, &cube);
+            touching_seen += usize::from(touches);
+            if hull.surely_apart(&pose, &cube_box) {
+                ruled_out += 1;
+                assert!(!touches, "ruled out a touching pose {pose:?}");
+            }
+        }
+        // the bound decides most far poses and the exact test the rest
+        assert!(
+            ruled_out > 2000 && touching_seen > 100,
+            "{ruled_out} {touching_seen}"
+        );
+        // shapes without a cheap bound never rule anything out
+        assert!(!cube.surely_apart(&Isometry3::translation(10.0, 0.0, 0.0), &cube_box));
+    }
 }
