@@ -6,6 +6,7 @@ invariants. A bad input must get a clean Python exception of a fitting type
 import math
 import random
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -318,3 +319,39 @@ def test_collision_verdicts_do_not_depend_on_the_order_of_obstacles(hoap3, seed,
     qs = rng.uniform(hoap3.joint_limits[:, 0], hoap3.joint_limits[:, 1], size=(20, 4))
     np.testing.assert_array_equal(hoap3.in_collision(qs, a), hoap3.in_collision(qs, b))
     np.testing.assert_array_equal(hoap3.distance(qs, a), hoap3.distance(qs, b))
+
+
+# -- task files -----------------------------------------------------------------
+TASK_FILE = Path(__file__).resolve().parents[1] / "examples" / "tasks" / "arm7.toml"
+#: Lines of the worked example's task file a mutant may rewrite (key = value).
+TASK_LINES = [i for i, line in enumerate(TASK_FILE.read_text().splitlines()) if re.match(r"^\w+ = ", line) and "urdf" not in line]
+TASK_VALUES = st.one_of(
+    TOML_VALUES,
+    st.sampled_from(['"demonstrations"', '"bic"', "[0.0, 0.0, 0.0]", "[1e9, 0, 0]", '"pibb"', '"cone"', "[]", "false", '""']),
+)
+
+
+@settings(FAST, max_examples=40)  # a load fits the model: about 0.3 s each
+@given(st.lists(st.tuples(st.sampled_from(TASK_LINES), TASK_VALUES), min_size=1, max_size=3))
+def test_task_file_mutants_load_or_are_refused_with_a_task_file_error(tmp_path_factory, edits):
+    """The worked example with up to three values replaced at random loads
+    into a usable task or is refused with a TaskFileError naming the file."""
+    from reachrl.task_file import TaskFileError, load_task
+
+    root = TASK_FILE.parents[2]
+    lines = (
+        TASK_FILE.read_text()
+        .replace('"../../urdf', f'"{root}/urdf')
+        .replace('"arm7_demos.csv"', f'"{TASK_FILE.parent}/arm7_demos.csv"')
+        .splitlines()
+    )
+    for i, value in edits:
+        lines[i] = f"{lines[i].split(' = ')[0]} = {value}"
+    path = tmp_path_factory.mktemp("task") / "t.toml"
+    path.write_text("\n".join(lines) + "\n")
+    try:
+        setup = load_task(path)
+    except TaskFileError as exc:
+        assert str(path) in str(exc)
+        return
+    assert setup.task.ds.dof == 7 and np.isfinite(setup.task.start).all() and setup.learners >= 1
