@@ -46,6 +46,7 @@ pub fn fixture() -> Fixture {
                     beta: v[1],
                     dt: v[2],
                     duration: v[3],
+                    ..DsParams::default()
                 }
             }
             "start" => f.start = v,

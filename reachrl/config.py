@@ -104,9 +104,10 @@ class DSConfig:
     alpha: float = DEFAULTS["ds"]["alpha"]
     beta: float = DEFAULTS["ds"]["beta"]
     contact: ContactModel = DEFAULTS["ds"]["contact"]
+    gamma_power: float = DEFAULTS["ds"]["gamma_power"]  # eq 11's exponent
 
     def __post_init__(self) -> None:
-        _positive("ds", self, "alpha", "beta")
+        _positive("ds", self, "alpha", "beta", "gamma_power")
         if self.contact not in OPTIONS["contact"]:
             raise ConfigError(f"[ds] contact must be one of {OPTIONS['contact']}, got {self.contact!r}")
 

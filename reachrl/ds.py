@@ -30,12 +30,19 @@ ContactModel = Literal["slide", "freeze"]
 _DS = DEFAULTS["ds"]
 
 
-def gamma(t: float, duration: float) -> float:
-    """Weight of the modulation at time ``t`` (eq 11): ``((T - t) / T)^2``.
+def gamma(t: float, duration: float, power: float = _DS["gamma_power"]) -> float:
+    """Weight of the modulation at time ``t``: ``((T - t) / T)^p``, eq 11
+    with ``p = 2`` (the default); other ``p`` in [0.25, 16] give the family
+    the paper's discussion asks for (smaller ``p``: the modulation keeps
+    control longer).
 
     1 at the start, 0 at the end; times outside ``[0, T]`` are clamped.
+
+    Returns
+    -------
+    float
     """
-    return _core.gamma(float(t), float(duration))
+    return _core.gamma(float(t), float(duration), float(power))
 
 
 def joint_limit_factor(q: float, qmin: float, qmax: float) -> float:
@@ -126,6 +133,9 @@ class DynamicalSystem:
         Number of joints when neither ``joint_limits`` nor ``robot`` is given.
     robot : Robot, optional
         Supplies the joint limits by default.
+    gamma_power : float
+        Exponent ``p`` of the modulation's weight ``((T - t)/T)^p`` (eq 11:
+        2, the default), in [0.25, 16].
     """
 
     def __init__(
@@ -138,6 +148,7 @@ class DynamicalSystem:
         contact: ContactModel = _DS["contact"],
         dof: int | None = None,
         robot: Robot | None = None,
+        gamma_power: float = _DS["gamma_power"],
     ) -> None:
         if joint_limits is None and robot is not None:
             joint_limits = robot.joint_limits
@@ -154,8 +165,9 @@ class DynamicalSystem:
                 raise ValueError(f"dof={dof} disagrees with joint_limits of {lim.shape[0]} joints")
             lower, upper = lim[:, 0], lim[:, 1]
         self._core = _core.DynamicalSystem(
-            float(alpha), float(beta), float(dt), float(duration), list(lower), list(upper), contact
+            float(alpha), float(beta), float(dt), float(duration), list(lower), list(upper), contact, float(gamma_power)
         )
+        self.gamma_power = float(gamma_power)
         self.alpha, self.beta, self.dt, self.duration = float(alpha), float(beta), float(dt), float(duration)
         self.contact: ContactModel = contact
         self.joint_limits: Float = np.column_stack([lower, upper])
@@ -164,7 +176,10 @@ class DynamicalSystem:
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
         # The core object stays in this process; another one rebuilds it.
-        return (DynamicalSystem, (self.alpha, self.beta, self.dt, self.duration, self.joint_limits, self.contact))
+        return (
+            DynamicalSystem,
+            (self.alpha, self.beta, self.dt, self.duration, self.joint_limits, self.contact, None, None, self.gamma_power),
+        )
 
     @property
     def dof(self) -> int:

@@ -417,7 +417,15 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         ds_cfg = _build(DSConfig, "ds", ds_t.data)
     except ConfigError as exc:
         raise TaskFileError(f"{file}: {exc}") from None
-    ds = DynamicalSystem(alpha=ds_cfg.alpha, beta=ds_cfg.beta, dt=dt, duration=duration, robot=robot, contact=ds_cfg.contact)
+    ds = DynamicalSystem(
+        alpha=ds_cfg.alpha,
+        beta=ds_cfg.beta,
+        dt=dt,
+        duration=duration,
+        robot=robot,
+        contact=ds_cfg.contact,
+        gamma_power=ds_cfg.gamma_power,
+    )
     scene = _scene(file, data.get("scene", {}))
     if scene.obstacles and not robot.collision_links:
         raise TaskFileError(

@@ -217,7 +217,13 @@ def _model(cfg: Config) -> _Model:
     d = cfg.demonstrations
     gmr = GMR(n_components=d.n_components, reg_covar=d.reg_covar, random_state=d.seed).fit(demos)
     ds = DynamicalSystem(
-        alpha=cfg.ds.alpha, beta=cfg.ds.beta, dt=d.dt, duration=demos.mean_duration, robot=arm, contact=cfg.ds.contact
+        alpha=cfg.ds.alpha,
+        beta=cfg.ds.beta,
+        dt=d.dt,
+        duration=demos.mean_duration,
+        robot=arm,
+        contact=cfg.ds.contact,
+        gamma_power=cfg.ds.gamma_power,
     )
     goal = ik_free(arm, target, scene, seed=demos.mean_goal())
     return _Model(arm, demos, gmr, ds, goal)

@@ -11,10 +11,10 @@ from collections.abc import Callable
 import numpy as np
 
 
-def gamma(t: float, T: float) -> float:
-    """eq 11, clamped to [0, T]."""
+def gamma(t: float, T: float, p: float = 2.0) -> float:
+    """eq 11 (p = 2) and its family ((T - t)/T)^p, clamped to [0, T]."""
     r = min(max((T - t) / T, 0.0), 1.0)
-    return r * r
+    return r * r if p == 2.0 else r**p
 
 
 def joint_limit_factor(q: float, qmin: float, qmax: float) -> float:
@@ -40,6 +40,7 @@ def rollout(
     mode: str = "ds",
     contact: str = "slide",
     blocks: Callable[[np.ndarray], bool] | None = None,
+    gamma_power: float = 2.0,
 ):
     """The rollout of eq 8-14 as docs/design.md states it, one step at a time.
     Returns (positions, velocities, blocked)."""
@@ -57,7 +58,7 @@ def rollout(
         if mode == "ds":
             acc = alpha * (-vs + beta * (goal - xs))  # eq 8
             v = vs + acc * dt  # eq 9
-            g = gamma(t, T)
+            g = gamma(t, T, gamma_power)
             vd = (1 - g) * v + g * u  # eq 10
         else:
             vd = np.array(u, dtype=float)

@@ -16,8 +16,8 @@ def random_case(rng, s):
     return lim, start, goal
 
 
-@pytest.mark.parametrize("mode", ["ds", "modulation"])
-def test_rust_matches_numpy_reference(mode):
+@pytest.mark.parametrize(("mode", "power"), [("ds", 2.0), ("modulation", 2.0), ("ds", 0.5), ("ds", 5.0)])
+def test_rust_matches_numpy_reference(mode, power):
     rng = np.random.default_rng(1)
     for _ in range(25):
         s = int(rng.integers(1, 8))
@@ -26,10 +26,10 @@ def test_rust_matches_numpy_reference(mode):
         alpha = rng.uniform(2, min(30, 1 / dt))  # alpha * dt <= 1, the paper's per-step bound
         beta = alpha / rng.uniform(2, 6)
         T = rng.uniform(0.5, 3.0)
-        ds = DynamicalSystem(alpha, beta, dt, T, lim)
+        ds = DynamicalSystem(alpha, beta, dt, T, lim, gamma_power=power)
         u = rng.normal(scale=2.0, size=(ds.n_samples, s))
         traj = ds.rollout(start, goal, u, mode=mode)
-        pos, vel, blocked = ref.rollout(start, goal, u, alpha, beta, dt, T, lim[:, 0], lim[:, 1], mode=mode)
+        pos, vel, blocked = ref.rollout(start, goal, u, alpha, beta, dt, T, lim[:, 0], lim[:, 1], mode=mode, gamma_power=power)
         assert traj.positions.shape == pos.shape == (ds.n_samples, s)
         np.testing.assert_allclose(traj.positions, pos, rtol=0, atol=1e-12)
         np.testing.assert_allclose(traj.velocities, vel, rtol=0, atol=1e-12 / dt)
@@ -139,3 +139,19 @@ def test_rollout_many_matches_single_rollouts():
         bad = starts[:2].copy()
         bad[1, 0] = 10.0
         ds.rollout_many(bad, task.goal)
+
+
+def test_the_gamma_family_hands_over_and_eq_11_is_its_quadratic():
+    from reachrl import gamma
+
+    for p in (0.25, 0.5, 1.0, 2.0, 5.0, 16.0):
+        g = np.array([gamma(t, 2.0, p) for t in np.linspace(0, 2, 201)])
+        assert g[0] == 1.0 and g[-1] == 0.0 and (np.diff(g) <= 0).all()
+    for t in np.linspace(0, 2, 41):
+        assert gamma(t, 2.0) == ref.gamma(t, 2.0) == ((2.0 - t) / 2.0) ** 2
+    assert gamma(0.5, 2.0, 0.5) > gamma(0.5, 2.0) > gamma(0.5, 2.0, 5.0)  # smaller p: the modulation keeps control longer
+    for bad in (0.0, -1.0, 100.0, float("nan")):
+        with pytest.raises(ValueError, match="power must lie in"):
+            gamma(1.0, 2.0, bad)
+        with pytest.raises(ValueError, match="gamma_power must lie in"):
+            DynamicalSystem(dof=2, gamma_power=bad)

@@ -16,7 +16,7 @@ mod limits;
 mod trajectory;
 
 pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
-pub use gamma::gamma;
+pub use gamma::{gamma, POWER_RANGE, QUADRATIC};
 pub use limits::{joint_limit_factor, JointLimits};
 pub use trajectory::Trajectory;
 
@@ -48,6 +48,8 @@ pub struct DsParams {
     pub beta: f64,
     pub dt: f64,
     pub duration: f64,
+    /// The exponent `p` of the modulation's weight `((T - t)/T)^p` (eq 11: 2).
+    pub gamma_power: f64,
 }
 
 impl Default for DsParams {
@@ -59,6 +61,7 @@ impl Default for DsParams {
             beta: 4.0,
             dt: 0.02,
             duration: 2.0,
+            gamma_power: gamma::QUADRATIC,
         }
     }
 }
@@ -88,6 +91,13 @@ impl DsParams {
                     self.dt
                 )));
             }
+        }
+        let (lo, hi) = gamma::POWER_RANGE;
+        if !(self.gamma_power.is_finite() && (lo..=hi).contains(&self.gamma_power)) {
+            return Err(invalid(format!(
+                "gamma_power must lie in [{lo}, {hi}], got {}",
+                self.gamma_power
+            )));
         }
         if self.duration < self.dt {
             return Err(invalid(format!(
@@ -343,6 +353,7 @@ impl DynamicalSystem {
             beta,
             dt,
             duration,
+            gamma_power,
         } = self.params;
         let inv_dt = 1.0 / dt;
         ws.xs.copy_from_slice(start);
@@ -353,7 +364,7 @@ impl DynamicalSystem {
         for step in 0..n - 1 {
             let u = &modulation[step * s..(step + 1) * s];
             let g = match mode {
-                Mode::Ds => gamma(step as f64 * dt, duration),
+                Mode::Ds => gamma(step as f64 * dt, duration, gamma_power),
                 Mode::Modulation => 1.0,
             };
             for i in 0..s {

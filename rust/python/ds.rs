@@ -50,7 +50,8 @@ fn contiguous<'a>(name: &str, a: &'a PyReadonlyArrayDyn<'_, f64>) -> PyResult<&'
 #[pymethods]
 impl PyDynamicalSystem {
     #[new]
-    #[pyo3(signature = (alpha, beta, dt, duration, lower, upper, contact))]
+    #[pyo3(signature = (alpha, beta, dt, duration, lower, upper, contact, gamma_power=ds::QUADRATIC))]
+    #[allow(clippy::too_many_arguments)] // the arguments are the Python call's
     fn new(
         alpha: f64,
         beta: f64,
@@ -59,12 +60,14 @@ impl PyDynamicalSystem {
         lower: Vec<f64>,
         upper: Vec<f64>,
         contact: &str,
+        gamma_power: f64,
     ) -> PyResult<Self> {
         let params = DsParams {
             alpha,
             beta,
             dt,
             duration,
+            gamma_power,
         };
         let limits = JointLimits::new(lower, upper).map_err(to_py)?;
         let inner = DynamicalSystem::new(params, limits, choice(contact)?).map_err(to_py)?;
@@ -161,10 +164,17 @@ impl PyDynamicalSystem {
     }
 }
 
-/// Weight of the modulation at time t (eq 11).
+/// Weight of the modulation at time t (eq 11, or the family member of exponent `power`).
 #[pyfunction]
-pub(crate) fn gamma(t: f64, duration: f64) -> f64 {
-    ds::gamma(t, duration)
+#[pyo3(signature = (t, duration, power=ds::QUADRATIC))]
+pub(crate) fn gamma(t: f64, duration: f64, power: f64) -> PyResult<f64> {
+    let (lo, hi) = ds::POWER_RANGE;
+    if !(power.is_finite() && (lo..=hi).contains(&power)) {
+        return Err(PyValueError::new_err(format!(
+            "power must lie in [{lo}, {hi}], got {power}"
+        )));
+    }
+    Ok(ds::gamma(t, duration, power))
 }
 
 /// Joint-limit factor L (eq 13-14).

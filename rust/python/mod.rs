@@ -94,6 +94,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     ds.set_item("beta", p.beta)?;
     ds.set_item("dt", p.dt)?;
     ds.set_item("duration", p.duration)?;
+    ds.set_item("gamma_power", p.gamma_power)?;
     ds.set_item("contact", Contact::OPTIONS[0].0)?;
     out.set_item("ds", ds)?;
 
