@@ -167,6 +167,8 @@ class NacConfig:
         hand_tolerance: float | None,
         clearance: float | None,
         ds_weight: float | None,
+        learn_gamma: bool,
+        gamma_sigma: float,
     ) -> NacConfig: ...
 
 @final
@@ -248,6 +250,8 @@ class LearningResult:
     def modulation_distance(self) -> float: ...
     @property
     def wall_time(self) -> float: ...
+    @property
+    def gamma_power(self) -> float: ...
 
 def learn(task: Task, config: NacConfig, seed: int, learner: int) -> LearningResult: ...
 

@@ -148,6 +148,8 @@ class Config:
 SECTIONS = {"demonstrations": DemoConfig, "ds": DSConfig, "experiment": ExperimentConfig}
 
 
+#: Learner settings that are switches.
+BOOLEAN_NAC = ("learn_gamma",)
 #: Success tests that can be switched off: None in Python, ``false`` in TOML (which has no null).
 OPTIONAL_NAC = ("hand_tolerance", "clearance")
 
@@ -163,8 +165,8 @@ def _nac(data: dict[str, Any], base: NACConfig, section: str = "nac") -> NACConf
     for name, value in data.items():
         if value is False and name in OPTIONAL_NAC:
             data[name] = None
-        elif isinstance(value, bool):
-            what = "a number or false (off)" if name in OPTIONAL_NAC else "not a boolean"
+        elif isinstance(value, bool) and name not in BOOLEAN_NAC:
+            what = "a number or false (off)" if name in OPTIONAL_NAC else "a number or a string, not a boolean"
             raise ConfigError(f"[{section}] {name} must be {what}, got {value!r}")
     try:
         return replace(base, **data)

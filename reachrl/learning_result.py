@@ -22,8 +22,9 @@ if TYPE_CHECKING:
     from .task import Task
 
 
-#: Version of the file :meth:`LearningResult.save` writes.
-RESULT_FORMAT = 3
+#: Version of the file :meth:`LearningResult.save` writes (4 added
+#: ``gamma_power``; version 3 files, from before gamma could vary, read as 2).
+RESULT_FORMAT = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +65,9 @@ class LearningResult:
     seed, learner : int
         The random streams' seed and learner index: with the task and the
         config they determine the result bit for bit.
+    gamma_power : float
+        The exponent of gamma the final rollouts used: learned with
+        ``NACConfig(learn_gamma=True)``, else the system's (eq 11: 2).
     """
 
     success: bool
@@ -85,6 +89,7 @@ class LearningResult:
     wall_time: float
     seed: int
     learner: int
+    gamma_power: float = 2.0
 
     @classmethod
     def _from_core(cls, r: _core.LearningResult, task: Task, seed: int, learner: int) -> LearningResult:
@@ -109,6 +114,7 @@ class LearningResult:
             wall_time=float(r.wall_time),
             seed=int(seed),
             learner=int(learner),
+            gamma_power=float(r.gamma_power),
         )
 
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -130,6 +136,7 @@ class LearningResult:
             "wall_time",
             "seed",
             "learner",
+            "gamma_power",
         ):
             out[name] = np.array(getattr(self, name))
         for name in ("rewards", "evaluation_trials", "evaluation_rewards", "evaluation_ds_distances", "means"):
@@ -155,7 +162,7 @@ class LearningResult:
         LearningResult
         """
         version = int(arrays["format_version"]) if "format_version" in arrays else None
-        if version != RESULT_FORMAT:
+        if version not in (3, RESULT_FORMAT):
             raise ValueError(f"learning result of format version {version}; this reachrl reads version {RESULT_FORMAT}")
         times, goal = np.asarray(arrays["times"]), np.asarray(arrays["goal"])
 
@@ -188,6 +195,7 @@ class LearningResult:
             wall_time=float(arrays["wall_time"]),
             seed=int(arrays["seed"]),
             learner=int(arrays["learner"]),
+            gamma_power=float(arrays["gamma_power"]) if version == RESULT_FORMAT else 2.0,
         )
 
     def view(self, task: Task, title: str | None = None) -> go.Figure:

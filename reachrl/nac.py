@@ -108,6 +108,14 @@ class NACConfig:
         noise-free evaluation. None (default): 0 with the distance stop (the
         paper's reward) and 1 with the convergence stop, which without it
         optimises the modulation alone and loses the reproduction.
+    learn_gamma : bool
+        Learn gamma's exponent ``p`` (``gamma(t) = ((T - t)/T)^p``, eq 11:
+        2) together with the means (default False): each trial explores
+        ``ln p' = ln p + gamma_sigma z``, a critic of its own steps ``ln p``
+        like the means' critics, within [0.25, 16]. Needs ``ds+rl`` mode and
+        ``ds_weight > 0``: gamma shapes only the dynamical-system path.
+    gamma_sigma : float
+        The deviation of that exploration of ``ln p`` (default 0.3).
     hand_tolerance : float or None
         With a robot, success also needs the hand within this many metres of
         the goal configuration's hand (None: off, the paper's rule).
@@ -144,6 +152,8 @@ class NACConfig:
     h_r: int = _NAC["h_r"]
     epsilon_r: float = _NAC["epsilon_r"]
     ds_weight: float | None = _NAC["ds_weight"]
+    learn_gamma: bool = _NAC["learn_gamma"]
+    gamma_sigma: float = _NAC["gamma_sigma"]
     hand_tolerance: float | None = _NAC["hand_tolerance"]
     clearance: float | None = _NAC["clearance"]
     c1: float | None = None
@@ -160,6 +170,9 @@ class NACConfig:
             elif f.name in _INTEGER_FIELDS:
                 if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
                     raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
+            elif f.name == "learn_gamma":
+                if not isinstance(v, (bool, np.bool_)):
+                    raise ValueError(f"NACConfig.learn_gamma must be True or False, got {v!r}")
             elif f.name in ("hand_tolerance", "clearance", "ds_weight", "sigma_min"):
                 if v is not None and not _is_number(v):
                     raise ValueError(f"NACConfig.{f.name} must be a number of metres or None, got {v!r}")
@@ -231,6 +244,8 @@ class NACConfig:
             hand_tolerance=None if self.hand_tolerance is None else float(self.hand_tolerance),
             clearance=None if self.clearance is None else float(self.clearance),
             ds_weight=None if self.ds_weight is None else float(self.ds_weight),
+            learn_gamma=bool(self.learn_gamma),
+            gamma_sigma=float(self.gamma_sigma),
         )
 
     def _core(self) -> _core.NacConfig:

@@ -65,3 +65,12 @@ def test_bad_configs_name_the_problem(tmp_path, text, message):
 def test_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError):
         load_config(tmp_path / "none.toml")
+
+
+def test_a_switch_is_a_toml_boolean(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("[nac]\nlearn_gamma = true\nds_weight = 1.0\n")
+    assert load_config(path).nac.learn_gamma is True
+    path.write_text("[nac]\nh = true\n")
+    with pytest.raises(ConfigError, match="h must be a number or a string, not a boolean"):
+        load_config(path)

@@ -103,6 +103,15 @@ pub struct NacConfig {
     /// convergence stop, which otherwise optimises the modulation alone and
     /// loses the reproduction.
     pub ds_weight: Option<f64>,
+    /// Learn gamma's exponent `p` (`gamma(t) = ((T - t)/T)^p`, eq 11: 2)
+    /// with the means: each trial explores `ln p' = ln p + gamma_sigma z`,
+    /// `z ~ N(0, 1)`, and a critic of its own steps `ln p` as the means'
+    /// critics step theirs, within [0.25, 16]. Gamma only shapes the
+    /// dynamical-system path, so this needs `ds+rl` mode and the reward's
+    /// dynamical-system term (`ds_weight > 0`).
+    pub learn_gamma: bool,
+    /// The exploration's standard deviation on `ln p`.
+    pub gamma_sigma: f64,
 }
 
 /// The exploration floor (rad/s) in `ds+rl` mode. The paper's experiments
@@ -157,6 +166,8 @@ impl Default for NacConfig {
             hand_tolerance: None,
             clearance: Some(0.0),
             ds_weight: None,
+            learn_gamma: false,
+            gamma_sigma: 0.3,
         }
     }
 }
@@ -204,6 +215,18 @@ impl NacConfig {
             if !(w.is_finite() && (0.0..=1e3).contains(&w)) {
                 return Err(invalid(format!("ds_weight must lie in [0, 1000], got {w}")));
             }
+        }
+        if !(self.gamma_sigma.is_finite() && self.gamma_sigma > 0.0 && self.gamma_sigma <= 2.0) {
+            return Err(invalid(format!(
+                "gamma_sigma must lie in (0, 2] (the deviation of ln p), got {}",
+                self.gamma_sigma
+            )));
+        }
+        if self.learn_gamma && (self.mode != LearnMode::DsRl || self.ds_weight() <= 0.0) {
+            return Err(invalid(
+                "learn_gamma needs ds+rl mode and ds_weight > 0: gamma shapes only the dynamical-system path, \
+                 which only the reward's DS term scores",
+            ));
         }
         if let Some(c) = self.clearance {
             if !(c.is_finite() && c >= 0.0) {
@@ -255,6 +278,21 @@ mod tests {
                 sigma_min: Some(-0.1),
                 ..ok.clone()
             },
+            // gamma shapes only the DS path: learning it needs the DS term
+            NacConfig {
+                learn_gamma: true,
+                ..ok.clone()
+            },
+            NacConfig {
+                learn_gamma: true,
+                ds_weight: Some(1.0),
+                mode: LearnMode::Rl,
+                ..ok.clone()
+            },
+            NacConfig {
+                gamma_sigma: 0.0,
+                ..ok.clone()
+            },
             NacConfig {
                 sigma_min: Some(f64::NAN),
                 ..ok.clone()
@@ -268,8 +306,14 @@ mod tests {
         }
         let constant = NacConfig {
             step_decay: f64::INFINITY,
-            ..ok
+            ..ok.clone()
         };
         assert!(constant.validate().is_ok());
+        let learned_gamma = NacConfig {
+            learn_gamma: true,
+            ds_weight: Some(1.0),
+            ..ok
+        };
+        assert!(learned_gamma.validate().is_ok());
     }
 }

@@ -163,6 +163,14 @@ impl Critic {
         }
     }
 
+    /// Sets the basis to `[1, score]`: for a critic of parameters other than
+    /// the means (the learned gamma's exponent), whose score the learner
+    /// computes itself.
+    pub(crate) fn set_basis(&mut self, score: &[f64]) {
+        self.phi[0] = 1.0;
+        self.phi[1..].copy_from_slice(score);
+    }
+
     pub(crate) fn basis_vector(&self) -> &[f64] {
         &self.phi
     }

@@ -31,7 +31,7 @@ use super::critic::Critic;
 use super::exploration::{trial_seed, ExplorationNoise};
 use super::result::LearningResult;
 use super::task::{Task, TaskScene};
-use crate::ds::{Mode, Obstruction, Trajectory, Workspace};
+use crate::ds::{DynamicalSystem, Mode, Obstruction, Trajectory, Workspace};
 use crate::error::{invalid, Error};
 
 /// Which command a rollout executes.
@@ -76,6 +76,20 @@ pub struct Learner<'a> {
     scratch_l: Vec<f64>,
     /// The hand at the goal configuration, for the hand-tolerance test.
     goal_hand: Option<nalgebra::Vector3<f64>>,
+    /// The learner's own copy of the task's system, whose gamma exponent it
+    /// sets per rollout when it learns gamma.
+    ds: DynamicalSystem,
+    /// With a learned gamma: `ln p` of the means, this trial's `ln p'`, and
+    /// the exponent's critic.
+    log_gamma: f64,
+    trial_log_gamma: f64,
+    gamma_critic: Option<Critic>,
+}
+
+/// The exponent of gamma for `ln p`, within the family's range.
+fn gamma_power_of(log_p: f64) -> f64 {
+    let (lo, hi) = crate::ds::POWER_RANGE;
+    log_p.exp().clamp(lo, hi)
 }
 
 impl<'a> Learner<'a> {
@@ -136,6 +150,18 @@ impl<'a> Learner<'a> {
             critics,
             scratch_l: vec![0.0; pmax * pmax],
             goal_hand,
+            ds: task.ds.clone(),
+            log_gamma: task.ds.params.gamma_power.ln(),
+            trial_log_gamma: task.ds.params.gamma_power.ln(),
+            gamma_critic: cfg.learn_gamma.then(|| {
+                Critic::new(
+                    0,
+                    1,
+                    1,
+                    cfg.h,
+                    vec![1.0 / (cfg.gamma_sigma * cfg.gamma_sigma)],
+                )
+            }),
         };
         b.modulation_into(&learner.theta, &mut learner.m1);
         learner.m.copy_from_slice(&learner.m1);
@@ -151,7 +177,13 @@ impl<'a> Learner<'a> {
             Record::Trial => &mut self.traj,
             Record::Test => &mut self.test_traj,
         };
-        self.task.ds.rollout_into(
+        if self.gamma_critic.is_some() {
+            self.ds.params.gamma_power = gamma_power_of(match command {
+                Command::Noisy => self.trial_log_gamma,
+                Command::Means => self.log_gamma,
+            });
+        }
+        self.ds.rollout_into(
             self.task.reach(u, mode),
             &mut self.scene,
             &mut self.ws,
@@ -243,9 +275,16 @@ impl<'a> Learner<'a> {
 
     /// Draws this trial's noise and noisy command from `normal`, rolls it
     /// out, and returns its reward, with each critic's basis vector filled.
-    fn noisy_trial(&mut self, normal: impl FnMut() -> f64) -> f64 {
+    fn noisy_trial(&mut self, mut normal: impl FnMut() -> f64) -> f64 {
         let b = &*self.task.basis;
-        self.noise.draw(b, &self.m, &mut self.r_cmd, normal);
+        self.noise.draw(b, &self.m, &mut self.r_cmd, &mut normal);
+        if let Some(cr) = &mut self.gamma_critic {
+            // drawn after the means' normals: without it the streams are as they were
+            let z = normal();
+            let sigma = self.cfg.gamma_sigma;
+            self.trial_log_gamma = self.log_gamma + sigma * z;
+            cr.set_basis(&[z / sigma]); // the score of N(ln p, sigma^2) in ln p
+        }
         let r = self.score_command();
         for cr in &mut self.critics {
             cr.fill_basis(&self.noise, b, self.cfg.gamma_d);
@@ -342,6 +381,22 @@ impl<'a> Learner<'a> {
             cr.updates += 1;
             cr.forget(self.cfg.beta_f);
             moved = true;
+        }
+        if let Some(mut cr) = self.gamma_critic.take() {
+            if cr.observe(r, &mut self.scratch_l) {
+                if cr.settled(h, epsilon) {
+                    let scale = self.step_scale(&cr);
+                    let (lo, hi) = crate::ds::POWER_RANGE;
+                    self.log_gamma =
+                        (self.log_gamma + scale * cr.gradient()[0]).clamp(lo.ln(), hi.ln());
+                    cr.updates += 1;
+                    cr.forget(self.cfg.beta_f);
+                    moved = true;
+                } else {
+                    cr.remember(h);
+                }
+            }
+            self.gamma_critic = Some(cr);
         }
         moved
     }
@@ -458,6 +513,7 @@ impl<'a> Learner<'a> {
             ds_clearance,
             modulation_clearance,
             wall_time: clock.elapsed().as_secs_f64(),
+            gamma_power: self.ds.params.gamma_power,
             cancelled: log.cancelled,
         }
     }

@@ -34,6 +34,9 @@ pub struct LearningResult {
     pub ds_distance: f64,
     pub modulation_distance: f64,
     pub wall_time: f64,
+    /// Gamma's exponent the final rollouts used: learned with `learn_gamma`,
+    /// else the system's.
+    pub gamma_power: f64,
     /// Stopped early by a cancel request.
     pub cancelled: bool,
 }

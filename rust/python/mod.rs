@@ -83,6 +83,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("hand_tolerance", n.hand_tolerance)?;
     nac.set_item("clearance", n.clearance)?;
     nac.set_item("ds_weight", n.ds_weight)?;
+    nac.set_item("learn_gamma", n.learn_gamma)?;
+    nac.set_item("gamma_sigma", n.gamma_sigma)?;
     // The contact term's weight belongs to the task's reward in the core;
     // Python sets it on the learner's settings beside c1-c3.
     nac.set_item("c4", crate::nac::DEFAULT_CONTACT_WEIGHT)?;

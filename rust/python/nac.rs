@@ -29,7 +29,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, success_distance, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, success_distance, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight, learn_gamma, gamma_sigma))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -53,6 +53,8 @@ impl PyNacConfig {
         hand_tolerance: Option<f64>,
         clearance: Option<f64>,
         ds_weight: Option<f64>,
+        learn_gamma: bool,
+        gamma_sigma: f64,
     ) -> PyResult<Self> {
         let cfg = NacConfig {
             exploration: choice(exploration)?,
@@ -75,6 +77,8 @@ impl PyNacConfig {
             hand_tolerance,
             clearance,
             ds_weight,
+            learn_gamma,
+            gamma_sigma,
         };
         cfg.validate().map_err(to_py)?;
         Ok(Self {
@@ -394,6 +398,10 @@ impl PyLearningResult {
     #[getter]
     fn wall_time(&self) -> f64 {
         self.inner.wall_time
+    }
+    #[getter]
+    fn gamma_power(&self) -> f64 {
+        self.inner.gamma_power
     }
 }
 
