@@ -25,9 +25,9 @@ import numpy as np
 from . import tasks
 from .catalogue import EXPERIMENT_TASKS
 from .config import Config, ExperimentConfig, TaskName, default_config
-from .learning_result import LearningResult
 from .nac import NACConfig, learn_many
 from .results import read_json, write_json, write_npz
+from .run_store import Record, RunStore
 from .scene import Box
 from .task import Task
 
@@ -43,9 +43,6 @@ def _plots() -> ModuleType:
 #: The six starts shown in the trajectory panels and histograms (1-based, as in the paper).
 SELECTED_STARTS = (1, 5, 9, 13, 17, 21)
 
-#: One learner's stored result: the arrays of ``LearningResult.to_arrays``.
-Record = dict[str, np.ndarray]
-
 
 @dataclass(frozen=True)
 class Job:
@@ -58,36 +55,6 @@ class Job:
     learner: int
     method: str = "nac"
     settings: Any = None
-
-
-class RunStore:
-    """One learner result per ``.npz`` file under ``directory``.
-
-    ``marker`` (a path and its JSON content) records what produced the
-    results; it is written just before the first result, so a command that
-    fails before any learner finishes leaves nothing that would refuse its
-    corrected rerun.
-    """
-
-    def __init__(self, directory: str | os.PathLike[str], marker: tuple[Path, dict[str, Any]] | None = None) -> None:
-        self.directory = Path(directory)
-        self.marker = marker
-
-    def path(self, key: str) -> Path:
-        return self.directory / f"{key}.npz"
-
-    def has(self, key: str) -> bool:
-        return self.path(key).is_file()
-
-    def save(self, key: str, result: LearningResult) -> None:
-        """Store every field of ``result`` (atomically)."""
-        if self.marker is not None and not self.marker[0].exists():
-            write_json(*self.marker)
-        result.save(self.path(key))
-
-    def load(self, key: str) -> dict[str, np.ndarray]:
-        with np.load(self.path(key)) as z:
-            return {k: z[k] for k in z.files}
 
 
 def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str) -> list[Record]:
@@ -103,11 +70,11 @@ def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str
             [j.config for j in pending],
             seed=s.seed,
             learners=[j.learner for j in pending],
-            threads=s.threads,
             progress=s.progress,
             description=description if kind[0] == "nac" else f"{description} ({kind[0]})",
             on_result=lambda i, r, pending=pending: store.save(pending[i].key, r),  # type: ignore[misc]
             executor=s.executor if kind[0] == "nac" else None,
+            threads=s.threads if kind[0] == "nac" else None,
             method=kind[0],  # type: ignore[arg-type]
             settings=kind[1],
         )
@@ -486,115 +453,10 @@ def convergence(s: Settings) -> dict[str, Any]:
     return _finish(s.out, "convergence", summary, {"trials": np.array([int(r["trials"]) for r in recs])})
 
 
-#: The main setting of each black-box method and the values the tuning tries.
-OPTIMISER_GRID: dict[str, tuple[str, tuple[float, ...]]] = {
-    "pibb": ("exploration_scale", (1.0, 3.0, 8.0)),
-    "power": ("exploration_scale", (1.0, 3.0, 8.0)),
-    "cmaes": ("sigma0", (1.0, 3.0, 8.0)),
-}
-#: The Fig 9 starts (1-based) the comparison uses, and the chess task's right-hand ones.
-OPTIMISER_BOX_STARTS = (1, 5, 9, 13, 17, 21)
-OPTIMISER_CHESS_STARTS = (19, 21, 23)
-OPTIMISER_BUDGET = 3000
+def _optimisers(s: Settings) -> dict[str, Any]:
+    from .optimiser_study import optimisers  # it builds on this module's helpers
 
-
-def _method_settings(method: str, value: float | None) -> Any:
-    from .policy_search import method_config
-
-    if method == "nac" or value is None:
-        return None
-    return method_config(method, {OPTIMISER_GRID[method][0]: value})
-
-
-def optimisers(s: Settings) -> dict[str, Any]:
-    """The NAC beside PI-BB, PoWER and CMA-ES on the same task, rollouts,
-    reward, success test and budget (3000 trials): the box task in ds+rl and
-    rl (``runs`` learners each), six starts of the Fig 9 line (rl, ``runs``
-    of 8), and the chess task's right-hand starts (ds+rl). In ds+rl mode
-    every method also scores each sample's dynamical-system path
-    (``ds_weight = 1``); one group keeps the paper's reward. Each black-box
-    method's main setting (its exploration scale) is first chosen from a
-    small grid on the box task with other seeds (``seed + 1``): most solved,
-    then fewest mean trials."""
-    from .policy_search import METHODS
-
-    e = s.experiment
-    t0 = time.perf_counter()
-    # every method, the NAC included, also scores each sample's dynamical-system path in ds+rl mode
-    cfg = s.nac.replace(max_trials=min(s.nac.max_trials, OPTIMISER_BUDGET), ds_weight=1.0)
-    box = tasks.box_task(config=s.config)
-    tune_runs = min(e.runs, 6)
-    tuning: dict[str, dict[str, Any]] = {}
-    chosen: dict[str, float | None] = {"nac": None}
-    tune_store = RunStore(s.out / "tuning", s.marker)
-    for method, (name, values) in OPTIMISER_GRID.items():
-        jobs = [
-            Job(
-                f"{method}_{v}_{mode}_{r:03d}",
-                box,
-                cfg.replace(mode=mode),
-                900_000 + i * 1000 + m * 100 + r,
-                method,
-                _method_settings(method, v),
-            )
-            for i, v in enumerate(values)
-            for m, mode in enumerate(("ds+rl", "rl"))
-            for r in range(tune_runs)
-        ]
-        recs = run_jobs(replace(s, seed=s.seed + 1), tune_store, jobs, f"tuning {method}")
-        per = len(recs) // len(values)
-        scores = {v: _stats(recs[i * per : (i + 1) * per], cfg.max_trials) for i, v in enumerate(values)}
-        best = max(values, key=lambda v: (scores[v]["solved"], -scores[v]["mean_trials"]))
-        chosen[method] = best
-        tuning[method] = {"setting": name, "values": {str(v): scores[v] for v in values}, "chosen": best}
-
-    groups: dict[str, tuple[Task, str, int]] = {
-        "box ds+rl": (box, "ds+rl", e.runs),
-        "box ds+rl, the paper's reward": (box, "ds+rl", e.runs),
-        "box rl": (box, "rl", e.runs),
-    }
-    starts = tasks.box_starts(23)
-    for i in OPTIMISER_BOX_STARTS:
-        groups[f"box start {i} rl"] = (tasks.box_task(start=starts[i - 1], config=s.config), "rl", min(e.runs, 8))
-    chess_cfg = default_config("chess") if s.config.task != "chess" else s.config
-    chess_starts = tasks.chess_starts(23)
-    for i in OPTIMISER_CHESS_STARTS:
-        groups[f"chess start {i} ds+rl"] = (
-            tasks.chess_task(start=chess_starts[i - 1], config=chess_cfg),
-            "ds+rl",
-            min(e.runs, 8),
-        )
-    chess_nac = chess_cfg.nac.replace(max_trials=cfg.max_trials, ds_weight=1.0)
-    jobs, layout = [], []
-    for m, method in enumerate(METHODS):
-        for g, (label, (task, mode, runs)) in enumerate(groups.items()):
-            base = chess_nac if label.startswith("chess") else cfg
-            if label.endswith("the paper's reward"):
-                base = base.replace(ds_weight=0.0)
-            keys = [f"{method}_g{g:02d}_{r:03d}" for r in range(runs)]
-            jobs += [
-                Job(
-                    k, task, base.replace(mode=mode), m * 100_000 + g * 1000 + r, method, _method_settings(method, chosen[method])
-                )
-                for r, k in enumerate(keys)
-            ]
-            layout.append((method, label, runs))
-    recs = run_jobs(s, s.store(), jobs, "optimisers")
-    table: dict[str, dict[str, Any]] = {}
-    it = iter(recs)
-    for method, label, runs in layout:
-        group = [next(it) for _ in range(runs)]
-        table.setdefault(label, {})[method] = _stats(group, cfg.max_trials)
-    _plots().optimiser_bars(table, path=s.out / "optimisers")
-    summary = {
-        "groups": table,
-        "tuning": tuning,
-        "chosen": chosen,
-        "budget": cfg.max_trials,
-        "wall_time_s": time.perf_counter() - t0,
-        "settings": _settings_dict(s),
-    }
-    return _finish(s.out, "optimisers", summary, {"trials": np.array([int(r["trials"]) for r in recs])})
+    return optimisers(s)
 
 
 _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
@@ -606,7 +468,7 @@ _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "variants": variants,
     "clearance": clearance,
     "convergence": convergence,
-    "optimisers": optimisers,
+    "optimisers": _optimisers,
 }
 
 #: Experiment name -> (its task, the function that runs it).

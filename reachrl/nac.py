@@ -447,7 +447,8 @@ def learn_many(
 
     ``method`` and ``settings`` choose the learner as in :func:`learn`. The
     black-box methods run their learners one after another here, each
-    scoring a generation's samples in parallel in the core.
+    scoring a generation's samples in parallel on the core's pool (all
+    cores, or ``RAYON_NUM_THREADS``; ``threads`` does not apply and warns).
 
     Returns
     -------
@@ -457,6 +458,14 @@ def learn_many(
     if method != "nac":
         if executor is not None:
             raise ValueError(f"only the NAC runs on a Dask cluster for now, not {method!r}")
+        if threads is not None:
+            import warnings
+
+            warnings.warn(
+                f"threads applies to the NAC's batch; {method} scores each generation on the core's pool "
+                "(all cores, or RAYON_NUM_THREADS)",
+                stacklevel=2,
+            )
         return _search_many(task_list, cfg_list, seed_list, ids, method, settings, progress, description, on_result)
     if threads is not None and (
         isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (1 <= threads <= 4096)

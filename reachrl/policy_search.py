@@ -25,8 +25,8 @@ step is ``alpha_learn = 8`` of them: the scale is their main setting.
 In ``ds+rl`` mode the success test rolls out the dynamical system, but the
 paper's reward (eq 16) scores the modulation-only rollout; a method that
 optimises that reward faithfully drives the modulation alone to the goal
-and the dynamical-system path stays blocked (0 of 12 box-task runs for
-each of these methods). Give them the reward term of the dynamical-system
+and the dynamical-system path stays blocked (3, 1 and 0 of 12 box-task
+runs for PI-BB, PoWER and CMA-ES in ``reachrl experiment optimisers``). Give them the reward term of the dynamical-system
 path (``NACConfig(ds_weight=1)``), as the ``optimisers`` experiment does
 for every method. Every sample is one trial, rolled
 out with the modulation alone and scored by the task exactly as a NAC trial

@@ -417,15 +417,18 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         ds_cfg = _build(DSConfig, "ds", ds_t.data)
     except ConfigError as exc:
         raise TaskFileError(f"{file}: {exc}") from None
-    ds = DynamicalSystem(
-        alpha=ds_cfg.alpha,
-        beta=ds_cfg.beta,
-        dt=dt,
-        duration=duration,
-        robot=robot,
-        contact=ds_cfg.contact,
-        gamma_power=ds_cfg.gamma_power,
-    )
+    try:
+        ds = DynamicalSystem(
+            alpha=ds_cfg.alpha,
+            beta=ds_cfg.beta,
+            dt=dt,
+            duration=duration,
+            robot=robot,
+            contact=ds_cfg.contact,
+            gamma_power=ds_cfg.gamma_power,
+        )
+    except ValueError as exc:  # a rate too fast for dt, a duration shorter than dt
+        raise TaskFileError(f"{file}: [ds] / [task] duration / [demonstrations] dt: {exc}") from None
     scene = _scene(file, data.get("scene", {}))
     if scene.obstacles and not robot.collision_links:
         raise TaskFileError(

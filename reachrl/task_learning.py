@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 
 from .ds import Trajectory
-from .experiments import RunStore
 from .learning_result import LearningResult
 from .nac import learn_many
 from .results import read_json, write_json, write_npz
+from .run_store import RunStore
 from .scene import Scene
 from .task_file import TaskSetup
 
@@ -177,7 +177,7 @@ def learn_task(
             setup.config,
             seed=setup.seed,
             learners=pending,
-            threads=setup.threads,
+            threads=setup.threads if setup.method == "nac" else None,
             progress=progress,
             description=f"learning {setup.task.name}",
             on_result=saved,

@@ -218,3 +218,9 @@ def test_the_meshes_are_the_capsules_they_describe():
         d = float(robot.distance(q, Scene([wall])))
         # a vertex of each ring points along +x: the hull reaches the full radius there (float32 STL)
         assert d == pytest.approx(0.2 - r, abs=1e-6), name
+
+
+def test_a_system_too_fast_for_its_step_names_the_tables(tmp_path):
+    path = variant(tmp_path, '[task]\nstart = "demonstrations"', '[ds]\nalpha = 500.0\n\n[task]\nstart = "demonstrations"')
+    with pytest.raises(TaskFileError, match=r"\[ds\] / \[task\] duration / \[demonstrations\] dt: alpha \* dt must be at most 1"):
+        load_task(path)
