@@ -20,4 +20,5 @@ EXPERIMENT_TASKS: dict[str, TaskName] = {
     "clearance": "box",
     "convergence": "box",
     "optimisers": "box",
+    "late-obstacle": "box",
 }

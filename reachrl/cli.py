@@ -50,6 +50,10 @@ experiments (the paper's section 3, synthetic demonstrations):
             system's path, 12 runs each
   optimisers beyond the paper: PI-BB, PoWER and CMA-ES beside the NAC on
             the same tasks, rollouts and budget
+  late-obstacle
+            beyond the paper: obstacles the unlearned movement meets only
+            after 60 % of its time, where gamma hands over to the attractor;
+            fixed gamma, learned gamma and RL alone, 12 runs each
   all       all of the above, each under OUT/<name>"""
 
 
@@ -207,6 +211,10 @@ def _describe(name: str, s: dict) -> str:
         return "convergence (box task)\n" + "\n".join(line(f"w = {k}", v) for k, v in s["weights"].items())
     if name == "clearance":
         return "clearance (box task)\n" + "\n".join(line(k, v) for k, v in s["rules"].items())
+    if name == "late-obstacle":
+        return f"late-obstacle: {s['late_candidates']} late obstacles screened\n" + "\n".join(
+            line(f"{g}, {m}", st) for g, per in s["groups"].items() for m, st in per.items()
+        )
     if name == "optimisers":
         return "optimisers\n" + "\n".join(line(f"{g}, {m}", st) for g, per in s["groups"].items() for m, st in per.items())
     return f"{name}\n" + line("all starts", s["overall"])

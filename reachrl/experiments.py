@@ -459,6 +459,12 @@ def _optimisers(s: Settings) -> dict[str, Any]:
     return optimisers(s)
 
 
+def _late_obstacle(s: Settings) -> dict[str, Any]:
+    from .late_obstacle import late_obstacle
+
+    return late_obstacle(s)
+
+
 _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "fig7": fig7,
     "fig8": fig8,
@@ -469,6 +475,7 @@ _RUNNERS: dict[str, Callable[[Settings], dict[str, Any]]] = {
     "clearance": clearance,
     "convergence": convergence,
     "optimisers": _optimisers,
+    "late-obstacle": _late_obstacle,
 }
 
 #: Experiment name -> (its task, the function that runs it).
@@ -548,6 +555,10 @@ def scenarios(name: str, s: Settings) -> dict[str, tuple[Task, str]]:
         from .policy_search import METHODS
 
         return {f"{m}, box ds+rl": (box, f"{m}_g00_000") for m in METHODS}
+    if name == "late-obstacle":
+        from .late_obstacle import scenarios as late_scenarios
+
+        return late_scenarios(s)
     raise ValueError(f"unknown experiment {name!r}; choose from {sorted(EXPERIMENTS)}")
 
 

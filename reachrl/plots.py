@@ -384,9 +384,15 @@ def variant_bars(rows: Mapping[str, Mapping[str, Any]], path: PathArg = None) ->
     return fig
 
 
-def optimiser_bars(table: Mapping[str, Mapping[str, Mapping[str, Any]]], path: PathArg = None) -> Figure:
-    """Median trials (bars) and runs solved (labels) per method and task:
-    the comparison of the NAC with the black-box methods.
+def optimiser_bars(
+    table: Mapping[str, Mapping[str, Mapping[str, Any]]],
+    title: str = "policy search methods on the same task, rollouts and budget (labels: runs solved)",
+    path: PathArg = None,
+) -> Figure:
+    """Median trials (bars) and runs solved (labels) per learner and task:
+    ``table[task][learner]`` holds ``median_trials``, ``solved`` and ``runs``
+    (the comparison of the NAC with the black-box methods, of fixed and
+    learned gamma).
 
     Returns
     -------
@@ -413,8 +419,82 @@ def optimiser_bars(table: Mapping[str, Mapping[str, Mapping[str, Any]]], path: P
     ax.set_xticks(np.arange(len(groups)), groups, rotation=30, ha="right", fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("median trials (log)")
-    ax.set_title("policy search methods on the same task, rollouts and budget (labels: runs solved)")
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def late_obstacle_screen(
+    rows: Sequence[Mapping[str, Any]], chosen: Sequence[Mapping[str, Any]], late_fraction: float, path: PathArg = None
+) -> Figure:
+    """The late-obstacle screen: for every late candidate, the time of its
+    first contact with the unlearned path against the median trials fixed
+    gamma needed (colour: the fraction of learners that solved it); the
+    chosen candidates circled.
+
+    Returns
+    -------
+    Figure
+    """
+    fig, ax = plt.subplots(figsize=(7, 4))
+    first = np.array([r["first_contact"] for r in rows])
+    med = np.array([r["median_trials"] for r in rows])
+    frac = np.array([r["solved"] / r["runs"] for r in rows])
+    sc = ax.scatter(100 * first, med, c=frac, cmap="RdYlGn", vmin=0, vmax=1, s=12, alpha=0.8)
+    fig.colorbar(sc, ax=ax, label="fixed gamma: fraction solved")
+    ax.scatter(
+        [100 * c["first_contact"] for c in chosen],
+        [c["median_trials"] for c in chosen],
+        s=90,
+        facecolors="none",
+        edgecolors="k",
+        label="chosen for the comparison",
+    )
+    ax.axvline(100 * late_fraction, color="0.5", ls=":")
+    ax.set_yscale("log")
+    ax.set_xlabel("first contact of the unlearned path [% of the movement time]")
+    ax.set_ylabel("fixed gamma: median trials (log)")
+    ax.set_title(f"{len(rows)} late obstacles on the box task", fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+#: Colours of the learners in :func:`late_obstacle_paths`, in order.
+_MODE_COLOURS = ("tab:blue", "tab:purple", "tab:orange", "tab:green")
+
+
+def late_obstacle_paths(
+    panels: Sequence[tuple[str, Task, np.ndarray, Mapping[str, tuple[np.ndarray, Record]]]], path: PathArg = None
+) -> Figure:
+    """One 3D panel per late obstacle: the unlearned hand path (dotted) and
+    the final tested hand path of one learner of each kind.
+
+    Parameters
+    ----------
+    panels : sequence of (title, task, unlearned hand path, {learner kind: (its hand path, its record)})
+
+    Returns
+    -------
+    Figure
+    """
+    cols = min(2, len(panels))
+    rows = (len(panels) + cols - 1) // cols
+    fig = plt.figure(figsize=(5.5 * cols, 4.8 * rows))
+    for i, (title, task, unlearned, runs) in enumerate(panels):
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        _scene_axes(ax, task, title)
+        ax.plot(*unlearned.T, ":", color="0.3", label="unlearned")
+        for colour, (kind, (hand, run)) in zip(_MODE_COLOURS, runs.items()):
+            ok = "solved" if bool(run["success"]) else "failed"
+            ax.plot(*hand.T, color=colour, lw=1.8, label=f"{kind} ({ok}, {int(run['trials'])} trials)")
+        ax.view_init(elev=25, azim=-50)
+        ax.legend(loc="upper left", fontsize=6)
     fig.tight_layout()
     if path is not None:
         save_figure(fig, path)

@@ -292,6 +292,47 @@ def optimiser_tuning(s: Summaries) -> str:
     return _table(["method", "setting", "tried (solved, mean trials; box task, ds+rl and rl, other seeds)", "chosen"], rows)
 
 
+def late_obstacle_screen(s: Summaries) -> str:
+    """The late-obstacle census and screen, per band of first contact."""
+    lo = s["late-obstacle"]
+    sc = lo["screen"]
+    rows = [
+        [
+            f"{100 * b['from']:.0f}-{100 * b['to']:.0f} %",
+            str(b["candidates"]),
+            f"{b['all_solved']}",
+            f"{b['none_solved']}",
+            _n(b["median_trials"], 1),
+            _n(b["max_median_trials"], 1),
+        ]
+        for b in sc["bands"]
+    ]
+    header = [
+        "first contact",
+        "late obstacles",
+        f"all {sc['runs']} solved",
+        "none solved",
+        "median of median trials",
+        "largest median trials",
+    ]
+    return _table(header, rows)
+
+
+def late_obstacle(s: Summaries) -> str:
+    """The chosen late obstacles: fixed and learned gamma, RL alone."""
+    groups = s["late-obstacle"]["groups"]
+    modes = list(next(iter(groups.values())))
+    rows = []
+    for label, per in groups.items():
+        cells = []
+        for m in modes:
+            st = per[m]
+            p = f", p {st['median_gamma_power']:.2f}" if "learned" in m else ""
+            cells.append(f"{_solved(st)}, {_n(st['median_trials'])} / {_n(st['mean_trials'])}{p}")
+        rows.append([label, *cells])
+    return _table(["obstacle", *[f"{m}: solved, median / mean trials" for m in modes]], rows)
+
+
 #: Every generated table, by the name its markers use.
 TABLES: dict[str, Callable[[Summaries], str]] = {
     "overview": overview,
@@ -308,6 +349,8 @@ TABLES: dict[str, Callable[[Summaries], str]] = {
     "convergence": convergence,
     "optimisers": optimisers,
     "optimiser-tuning": optimiser_tuning,
+    "late-obstacle-screen": late_obstacle_screen,
+    "late-obstacle": late_obstacle,
 }
 
 _MARK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report:(?P=name) -->)", re.S)
