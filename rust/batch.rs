@@ -22,12 +22,25 @@ pub struct Job {
     pub learner: u64,
 }
 
+/// A value on a cache line of its own (128 bytes: two lines, for the
+/// adjacent-line prefetcher), so that workers writing one counter do not
+/// evict another that the others read.
+#[repr(align(128))]
+struct Padded<T>(T);
+
+impl<T> std::ops::Deref for Padded<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
 /// A batch of jobs with its shared progress counters and results.
 pub struct Batch {
     jobs: Vec<Job>,
-    trials_done: AtomicU64,
-    learners_done: AtomicUsize,
-    cancel: AtomicBool,
+    trials_done: Padded<AtomicU64>,
+    learners_done: Padded<AtomicUsize>,
+    cancel: Padded<AtomicBool>,
     results: Mutex<Vec<Option<LearningResult>>>,
     /// Indices of finished learners not yet taken, in finishing order.
     finished: Mutex<Vec<usize>>,
@@ -43,9 +56,9 @@ impl Batch {
         let n = jobs.len();
         Ok(Self {
             jobs,
-            trials_done: AtomicU64::new(0),
-            learners_done: AtomicUsize::new(0),
-            cancel: AtomicBool::new(false),
+            trials_done: Padded(AtomicU64::new(0)),
+            learners_done: Padded(AtomicUsize::new(0)),
+            cancel: Padded(AtomicBool::new(false)),
             results: Mutex::new(vec![None; n]),
             finished: Mutex::new(Vec::new()),
         })

@@ -447,7 +447,9 @@ impl<'a> Learner<'a> {
         let (r1, ds1) = self.evaluate();
         log.rewards.push(r1);
         log.record(1, r1, ds1);
-        progress.fetch_add(1, Ordering::Relaxed);
+        // Progress is shared by every worker: published in batches so the
+        // counter's cache line is not passed between cores every trial.
+        let mut unpublished = 1u64;
         let stop_on_success = cfg.stop == Stop::Distance;
         if !(success && stop_on_success) {
             for trial in 2..=cfg.max_trials {
@@ -460,7 +462,11 @@ impl<'a> Learner<'a> {
                 let r = self.noisy_trial(|| rng.sample(StandardNormal));
                 log.rewards.push(r);
                 let moved = self.learn_from(r);
-                progress.fetch_add(1, Ordering::Relaxed);
+                unpublished += 1;
+                if unpublished == PUBLISH_EVERY {
+                    progress.fetch_add(unpublished, Ordering::Relaxed);
+                    unpublished = 0;
+                }
                 if !moved {
                     continue;
                 }
@@ -481,6 +487,7 @@ impl<'a> Learner<'a> {
                 }
             }
         }
+        progress.fetch_add(unpublished, Ordering::Relaxed);
         self.finish(success, log, clock)
     }
 
@@ -518,6 +525,9 @@ impl<'a> Learner<'a> {
         }
     }
 }
+
+/// Trials a learner runs between two updates of the shared progress counter.
+const PUBLISH_EVERY: u64 = 64;
 
 /// What another optimiser recorded of its run, for [`Learner::result_of`].
 pub struct RunRecord {
