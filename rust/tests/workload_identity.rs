@@ -1,0 +1,57 @@
+//! The `trials` bench's workload learns exactly what it learned when its
+//! instruction counts in docs/benchmarks.md were taken: a speed-up that moved
+//! one collision verdict or reordered one floating-point operation of the
+//! dynamics or the learner would change the update count or the digests.
+
+use std::sync::atomic::{AtomicBool, AtomicU64};
+
+use reachrl::ds::{Mode, Trajectory, Workspace};
+use reachrl::nac::{Learner, NacConfig};
+
+#[path = "../../benches/fixture.rs"]
+mod fixture;
+
+/// FNV-1a over the numbers' bits: equal only when bit-identical.
+fn digest(values: &[f64]) -> u64 {
+    values.iter().fold(0xcbf2_9ce4_8422_2325, |h, v| {
+        v.to_bits()
+            .to_le_bytes()
+            .iter()
+            .fold(h, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+    })
+}
+
+#[test]
+fn the_trials_workload_is_bit_identical() {
+    let f = fixture::fixture();
+    let task = fixture::box_task(&f);
+    let cfg = NacConfig {
+        success_distance: 1e-9,
+        max_trials: 1001,
+        sigma_min: Some(0.0),
+        ..NacConfig::default()
+    };
+    let result =
+        Learner::new(&task, &cfg)
+            .unwrap()
+            .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false));
+    assert_eq!((result.trials, result.updates), (1001, 180));
+    assert_eq!(digest(&result.means), MEANS);
+    assert_eq!(digest(&result.rewards), REWARDS);
+
+    let arm = task.arm.as_ref().unwrap();
+    let u = fixture::demonstrated_modulation(&task.basis);
+    let (mut ws, mut traj) = (Workspace::new(4), Trajectory::new(task.ds.n_samples(), 4));
+    task.ds.rollout_into(
+        task.reach(&u, Mode::Ds),
+        &mut arm.checker(&task.scene),
+        &mut ws,
+        &mut traj,
+    );
+    assert_eq!(traj.blocked_steps(), 65);
+    assert_eq!(digest(&traj.positions), POSITIONS);
+}
+
+const MEANS: u64 = 9_722_816_447_366_571_105;
+const REWARDS: u64 = 8_773_720_891_928_136_780;
+const POSITIONS: u64 = 11_253_504_628_487_604_162;
