@@ -17,10 +17,10 @@
    command rolled out alone in the box scene with collision and the slide
    contact, and scored (eq 16). reachrl scores them with ``score_many`` (the
    core's trial); the tests' NumPy reference runs the trial step by step
-   (collision by the core); the numba peer advances the 256 in lockstep,
-   with its own forward kinematics and capsule-box distance read from the
-   URDF. All three give the same rewards (checked here, and by
-   tests/test_numba_peer.py).
+   (collision by the core); the NumPy peer (benches/numpy_peer.py) and the
+   numba peer (benches/numba_peer.py) advance the 256 in lockstep, with
+   their own forward kinematics and capsule-box distance from the URDF.
+   All give the same rewards (checked here, and by tests/test_peers.py).
 4. One box-task learner to success (ds+rl), and the Fig 9 sweep (23 starts,
    RL alone, up to 10 000 trials) with 1 and 2 threads (--runs learners a
    start; the paper's 22 takes minutes).
@@ -56,6 +56,8 @@ from reachrl.config import default_config  # noqa: E402
 
 #: The paper's settings, as the box task's shipped config sets them (Figs 7-11).
 PAPER_NAC = default_config("box").nac
+
+import numpy_peer  # noqa: E402
 
 try:
     import numba_peer
@@ -121,13 +123,16 @@ def trial_row(task) -> tuple:
 
     np.testing.assert_allclose([reference_trial(t) for t in thetas[:4]], rewards[:4], atol=1e-9)
     loop = best_of(lambda: [reference_trial(t) for t in thetas[:4]], repeat=3) / 4
+    urdf = HERE.parent / "urdf" / "hoap3_right_arm.urdf"
+    vectorised = numpy_peer.NumpyPeer(task, urdf, "chest", "hand", c1, c2)
+    np.testing.assert_allclose(vectorised.score(thetas), rewards, atol=1e-9)
+    batch = best_of(lambda: vectorised.score(thetas), repeat=3) / P
     jit = None
     if numba_peer is not None:
-        urdf = HERE.parent / "urdf" / "hoap3_right_arm.urdf"
         peer = numba_peer.NumbaPeer(task, urdf, "chest", "hand", c1, c2)
         np.testing.assert_allclose(peer.score(thetas), rewards, atol=1e-9)
         jit = best_of(lambda: peer.score(thetas), repeat=5) / P
-    return ("one NAC trial, box task (100 steps, collision, slide, reward)", ours, loop, None, jit)
+    return ("one NAC trial, box task (100 steps, collision, slide, reward)", ours, loop, batch, jit)
 
 
 def main() -> None:

@@ -104,7 +104,12 @@ def _axis(lo: float, hi: float, step: float) -> np.ndarray:
 
 
 def with_obstacle(base: Task, obstacle: Box) -> Task:
-    """The box task ``base`` with ``obstacle`` in place of its plate."""
+    """The box task ``base`` with ``obstacle`` in place of its plate.
+
+    Returns
+    -------
+    Task
+    """
     return replace(base, scene=Scene([tasks.TABLE, tasks.TORSO, tasks.BOX, obstacle]))
 
 
@@ -244,7 +249,12 @@ def choose(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def label(row: dict[str, Any]) -> str:
-    """A chosen obstacle's name in tables and figures."""
+    """A chosen obstacle's name in tables and figures.
+
+    Returns
+    -------
+    str
+    """
     x, y, z = (100 * v for v in row["center"])
     return f"{row['shape']} at ({x:.0f}, {y:.0f}, {z:.1f}) cm, contact at {100 * row['first_contact']:.0f} %"
 
@@ -252,7 +262,13 @@ def label(row: dict[str, Any]) -> str:
 def late_obstacle(s: Settings) -> dict[str, Any]:
     """The census, the screen and the comparison (see the module's text):
     ``runs`` learners in each of :data:`LATE_MODES` on the hardest late
-    obstacle of each band of first contact (:data:`LATE_BUDGET` trials)."""
+    obstacle of each band of first contact (:data:`LATE_BUDGET` trials).
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``.
+    """
     e = s.experiment
     t0 = time.perf_counter()
     base = tasks.box_task(config=s.config)
@@ -334,7 +350,12 @@ def late_obstacle(s: Settings) -> dict[str, Any]:
 
 
 def scenarios(s: Settings) -> dict[str, tuple[Task, str]]:
-    """For the view: each chosen obstacle with its first learned-gamma learner."""
+    """For the view: each chosen obstacle with its first learned-gamma learner.
+
+    Returns
+    -------
+    dict of label to (Task, result key)
+    """
     base = tasks.box_task(config=s.config)
     chosen = read_json(s.out / "summary.json")["chosen"]
     m = list(LATE_MODES).index("learned gamma, DS term")

@@ -1,7 +1,8 @@
-"""The numba peer of benches/compare.py computes what the core computes: its
-own forward kinematics from the URDF, capsule-box distance and slide contact
-give the core's trial rewards on noisy means of the box task (so the
-benchmark compares equal work), and its free rollout the NumPy reference's."""
+"""The peers of benches/compare.py compute what the core computes: their own
+forward kinematics from the URDF, capsule-box distance and slide contact
+(compiled with numba, or vectorised with NumPy) give the core's trial
+rewards on noisy means of the box task, so the benchmark compares equal
+work; the numba free rollout gives the NumPy reference's."""
 
 import sys
 from pathlib import Path
@@ -14,8 +15,10 @@ from reachrl._defaults import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benches"))
-numba_peer = pytest.importorskip("numba_peer")
 
+import numba_peer  # noqa: E402
+import numpy_peer  # noqa: E402
+import peer_arm  # noqa: E402
 import reference as ref  # noqa: E402
 
 
@@ -32,13 +35,14 @@ def noisy_means(task, count, seed, scale=1.0):
     return np.ascontiguousarray(mu[None] + scale * np.einsum("kij,pkj->pki", chol, z))
 
 
+@pytest.mark.parametrize("peer_class", [numba_peer.NumbaPeer, numpy_peer.NumpyPeer])
 @pytest.mark.parametrize("scale", [1.0, 3.0])
-def test_the_peer_scores_trials_as_the_core(box, scale):
+def test_the_peers_score_trials_as_the_core(box, scale, peer_class):
     cfg = NACConfig(sigma_min=0.0, ds_weight=0.0, clearance=None, c4=0.0)
     thetas = noisy_means(box, 24, seed=5, scale=scale)
     core = np.asarray(box._core(cfg).score_many(cfg._core(), thetas))
     c1, c2, _ = DEFAULTS["reward"]["reach"]
-    peer = numba_peer.NumbaPeer(box, ROOT / "urdf" / "hoap3_right_arm.urdf", "chest", "hand", c1, c2)
+    peer = peer_class(box, ROOT / "urdf" / "hoap3_right_arm.urdf", "chest", "hand", c1, c2)
     np.testing.assert_allclose(peer.score(thetas), core, rtol=0, atol=1e-9)
     # most commands are blocked by the plate: the slide contact is exercised
     blocked = [
@@ -48,8 +52,8 @@ def test_the_peer_scores_trials_as_the_core(box, scale):
     assert sum(b > 10 for b in blocked) >= len(blocked) // 2
 
 
-def test_the_peer_reads_the_arm_as_the_core(box):
-    arm = numba_peer.arm_from_urdf(ROOT / "urdf" / "hoap3_right_arm.urdf", "chest", "hand")
+def test_the_peers_read_the_arm_as_the_core(box):
+    arm = peer_arm.arm_from_urdf(ROOT / "urdf" / "hoap3_right_arm.urdf", "chest", "hand")
     assert list(arm.q_index) == [0, 1, 2, 3, -1] and len(arm.shape_r) == 2
     # the capsules' end points, placed by the peer's own kinematics, lie on the core's links
     q = np.array([0.3, -0.4, 0.2, -1.0])
