@@ -465,8 +465,8 @@ def late_obstacle_screen(
     return fig
 
 
-#: Colours of the learners in :func:`late_obstacle_paths`, in order.
-_MODE_COLOURS = ("tab:blue", "tab:purple", "tab:orange", "tab:green")
+#: Colours of the learners in :func:`late_obstacle_paths`, in order: the bar chart's (matplotlib's cycle).
+_MODE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
 
 def late_obstacle_paths(
