@@ -7,6 +7,7 @@ numbers. Nothing here calls reachrl's core.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,7 +123,7 @@ def boxes_from_scene(scene) -> PeerBoxes:
     return PeerBoxes(np.array(rts), np.array(cs), np.array(hs), np.array(los), np.array(his))
 
 
-class PeerTask:
+class PeerTask(ABC):
     """One task as the peers see it: the arm and boxes, the modulation
     basis (eq 5), the demonstrated command, the start, goal, limits and step,
     the reward's weights, and the slide's joint subsets ordered by size
@@ -154,8 +155,9 @@ class PeerTask:
         """The reward of each set of means in ``thetas`` (P, K, s)."""
         return self.score_commands(self.modulation(thetas))
 
+    @abstractmethod
     def score_commands(self, cmds: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        """The reward of each command (P, N, s): each peer's own rollouts."""
 
     def rewards(self, cmds: np.ndarray, final: np.ndarray) -> np.ndarray:
         """Eq 16 of each command and its rollout's final position."""

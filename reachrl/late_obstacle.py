@@ -26,6 +26,7 @@ test the arm would slide over a late obstacle to the goal at trial 1.
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, replace
 from typing import Any
@@ -273,12 +274,21 @@ def late_obstacle(s: Settings) -> dict[str, Any]:
     t0 = time.perf_counter()
     base = tasks.box_task(config=s.config)
     late, counts = census(base, coarse=s.quick)
+    if not late:
+        raise ValueError(
+            f"no late obstacle on this task: none of the {sum(c['points'] for c in counts.values())} placements "
+            f"is first met after {100 * LATE_FRACTION:.0f} % of the movement with free start and goal"
+        )
+    # the screen is kept with the settings that made it: an interrupted run
+    # resumes it only when nothing changed
     screen_file = s.out / "screen.json"
-    if screen_file.exists():  # the settings marker guarantees it is this run's
-        rows = read_json(screen_file)
+    made_by = json.loads(json.dumps(_settings_dict(s)))  # as the file keeps it
+    stored = read_json(screen_file) if screen_file.exists() else None
+    if stored is not None and stored.get("settings") == made_by:
+        rows = stored["rows"]
     else:
         rows = screen(s, base, late, min(SCREEN_RUNS, e.runs))
-        write_json(screen_file, rows)
+        write_json(screen_file, {"settings": made_by, "rows": rows})
     chosen = choose(rows)
     modes = list(LATE_MODES)
     jobs = [

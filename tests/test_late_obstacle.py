@@ -49,6 +49,24 @@ def test_every_candidate_is_met_late_with_free_ends(coarse):
     assert sum(c["late"] for c in counts.values()) == len(late)
 
 
+def test_a_task_without_late_obstacles_is_refused(monkeypatch, tmp_path):
+    import reachrl.late_obstacle as lo
+
+    monkeypatch.setattr(lo, "LATE_FRACTION", 1.01)  # nothing can be met that late
+    with pytest.raises(ValueError, match="no late obstacle on this task"):
+        experiments.run("late-obstacle", tmp_path / "none", quick=True, runs=1, progress=False)
+
+
+def test_a_screen_of_other_settings_is_not_reused(tmp_path):
+    from reachrl.results import write_json
+
+    out = tmp_path / "late"
+    out.mkdir()
+    write_json(out / "screen.json", {"settings": {"seed": 99}, "rows": []})  # left by another run
+    s = experiments.run("late-obstacle", out, quick=True, runs=1, progress=False)
+    assert s["chosen"] and s["screen"]["runs"] == 1
+
+
 def test_the_hardest_of_each_band_is_chosen():
     def row(first, solved, med, shape="cube"):
         return {"shape": shape, "first_contact": first, "solved": solved, "runs": 4, "median_trials": med}
@@ -73,9 +91,11 @@ def test_the_experiment_runs_resumes_reports_and_views(tmp_path):
             assert st["runs"] == 2 and 1 <= st["median_trials"] <= 3000
     for name in ("late_obstacle_screen.png", "late_obstacle.png", "late_obstacle_paths.png", "screen.json", "data.npz"):
         assert (out / name).is_file()
-    # resuming runs nothing new and gives the same summary
+    # resuming reuses the screen and the learners: the same summary
+    screened = (out / "screen.json").stat().st_mtime_ns
     again = experiments.run("late-obstacle", out, **kw)
     assert again["groups"] == s["groups"] and again["chosen"] == s["chosen"]
+    assert (out / "screen.json").stat().st_mtime_ns == screened
     summaries = {"late-obstacle": s}
     assert "learned gamma" in report.late_obstacle(summaries)
     assert report.late_obstacle_screen(summaries).count("\n") == 1 + len(LATE_BANDS)
