@@ -191,9 +191,29 @@ def test_the_example_files_are_what_their_script_writes(tmp_path):
         shutil.copy(ROOT / part, copy / part)
     subprocess.run([sys.executable, str(copy / "examples/tasks/make_arm7.py")], check=True, capture_output=True)
     assert script.exists()
+    # The script's trigonometry and IK run on NumPy, whose kernels round per
+    # CPU: the files are compared to what that rounding can move (float32
+    # corners to 1e-7 m, joint angles to 1e-12 rad), their layout exactly.
     for mesh in sorted((ROOT / "urdf/arm7/meshes").glob("*.stl")):
-        assert (copy / "urdf/arm7/meshes" / mesh.name).read_bytes() == mesh.read_bytes(), mesh.name
-    assert (copy / "examples/tasks/arm7_demos.csv").read_text() == (ROOT / "examples/tasks/arm7_demos.csv").read_text()
+        head, tris = _stl(mesh)
+        new_head, new_tris = _stl(copy / "urdf/arm7/meshes" / mesh.name)
+        assert new_head == head, mesh.name
+        np.testing.assert_allclose(new_tris, tris, rtol=0, atol=1e-7, err_msg=mesh.name)
+    new_csv, old_csv = (
+        path.read_text().splitlines() for path in (copy / "examples/tasks/arm7_demos.csv", ROOT / "examples/tasks/arm7_demos.csv")
+    )
+    assert new_csv[0] == old_csv[0] and len(new_csv) == len(old_csv)
+    new_rows, old_rows = (np.array([[float(v) for v in row.split(",")] for row in rows[1:]]) for rows in (new_csv, old_csv))
+    np.testing.assert_array_equal(new_rows[:, :2], old_rows[:, :2])  # demonstration and time
+    np.testing.assert_allclose(new_rows[:, 2:], old_rows[:, 2:], rtol=0, atol=1e-12)
+
+
+def _stl(path: Path) -> tuple[bytes, np.ndarray]:
+    """A binary STL's header and count, and its normals and corners."""
+    raw = path.read_bytes()
+    n = int(np.frombuffer(raw, "<u4", 1, 80)[0])
+    record = np.dtype([("v", "<f4", (12,)), ("attr", "<u2")])
+    return raw[:84], np.frombuffer(raw, record, n, 84)["v"].astype(np.float64)
 
 
 def test_the_meshes_are_the_capsules_they_describe():
