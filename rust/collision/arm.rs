@@ -321,7 +321,9 @@ impl Obstruction for ArmInScene<'_> {
     fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
         let arm = self.arm;
         self.memo
-            .get_or_insert_with(|| SubsetMemo::new(arm))
+            .get_or_insert_with(|| {
+                SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
+            })
             .begin(&arm.chain, xs, cand);
     }
 

@@ -11,7 +11,6 @@ mod subset_memo;
 
 pub use arm::{Arm, ArmInScene, ShapeOutline, Touch};
 pub use scene::{Body, Scene};
-pub use shapes::MIN_SIZE;
 
 #[cfg(test)]
 mod tests {

@@ -7,7 +7,7 @@ use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shap
 
 use super::segment_box::segment_box_sq_distance;
 use crate::error::{invalid, Error};
-use crate::kinematics::Primitive;
+use crate::kinematics::{Primitive, MIN_SIZE};
 
 /// A parry shape for a primitive; parry's cylinder runs along y, so a
 /// cylinder also gets the rotation that turns its axis onto z.
@@ -17,10 +17,6 @@ use crate::kinematics::Primitive;
 /// on the segment (a polytope) converges in a few exact steps, where GJK on
 /// the round capsule iterates toward its curved surface: this is most of the
 /// cost of a collision query.
-/// The smallest size, radius or length a shape may have, metres: smaller
-/// positive numbers (down to denormals) would round to a zero half-size.
-pub const MIN_SIZE: f64 = 1e-9;
-
 pub(crate) enum ParryShape {
     Cuboid(Cuboid),
     Ball(Ball),

@@ -9,7 +9,6 @@
 
 use nalgebra::Isometry3;
 
-use super::arm::Arm;
 use crate::kinematics::Chain;
 
 /// A shape's verdict for one choice pattern.
@@ -31,20 +30,19 @@ pub(crate) struct SubsetMemo {
 }
 
 impl SubsetMemo {
-    pub(crate) fn new(arm: &Arm) -> Self {
+    /// A memo for `chain` and its collision shapes, given by the index of
+    /// the last joint that moves each one.
+    pub(crate) fn new(chain: &Chain, shape_last_q: impl Iterator<Item = usize>) -> Self {
         let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
         Self {
-            motions: vec![[Isometry3::identity(); 2]; arm.dof()],
-            poses: arm
-                .chain
+            motions: vec![[Isometry3::identity(); 2]; chain.dof()],
+            poses: chain
                 .links
                 .iter()
                 .map(|l| vec![None; patterns(l.last_q_index)])
                 .collect(),
-            verdicts: arm
-                .shapes
-                .iter()
-                .map(|s| vec![Verdict::Unknown; patterns(Some(s.last_q_index))])
+            verdicts: shape_last_q
+                .map(|d| vec![Verdict::Unknown; patterns(Some(d))])
                 .collect(),
         }
     }

@@ -23,7 +23,7 @@ pub enum Contact {
     Freeze,
 }
 
-/// A test that can block a step: [`crate::collision::ArmInScene`] tests the
+/// A test that can block a step: the collision layer's `ArmInScene` tests the
 /// arm's links against a scene; [`Unobstructed`] never blocks.
 pub trait Obstruction {
     /// Whether the arm at configuration `q` is blocked. `first_moved` is the

@@ -47,6 +47,10 @@ impl ChainJoint {
     }
 }
 
+/// The smallest size, radius or length a shape may have, metres: smaller
+/// positive numbers (down to denormals) would round to a zero half-size.
+pub const MIN_SIZE: f64 = 1e-9;
+
 /// A collision primitive of a link, in the link's frame. Cylinders and
 /// capsules run along their local z axis (the URDF convention).
 #[derive(Debug, Clone, PartialEq)]

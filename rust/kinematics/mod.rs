@@ -11,7 +11,7 @@ mod ik;
 mod mesh;
 mod urdf;
 
-pub use chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive};
+pub use chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive, MIN_SIZE};
 pub use ik::{IkOptions, IkResult, PostureOptions};
 pub use urdf::ChainSpec;
 

@@ -123,7 +123,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 
     let bounds = PyDict::new(py);
     bounds.set_item("reward_weight", crate::nac::MAX_WEIGHT)?;
-    bounds.set_item("min_size", crate::collision::MIN_SIZE)?;
+    bounds.set_item("min_size", crate::kinematics::MIN_SIZE)?;
     bounds.set_item("convergence_ds_weight", crate::nac::CONVERGENCE_DS_WEIGHT)?;
     bounds.set_item("ds_rl_sigma_min", crate::nac::DEFAULT_SIGMA_MIN)?;
     bounds.set_item("max_sigma_min", crate::nac::MAX_SIGMA_MIN)?;
