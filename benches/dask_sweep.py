@@ -15,8 +15,9 @@ import time
 
 import numpy as np
 
-from reachrl import NACConfig, Scene, learn_many, tasks
-from reachrl.distributed import connect
+from reachrl import NACConfig, Scene, learn_many
+from reachrl.learning.distributed import connect
+from reachrl.paper import tasks
 
 #: Learners solved at trial 1, one a chunk: such a chunk is almost all overhead.
 CHUNKS = 40

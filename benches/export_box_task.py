@@ -7,8 +7,8 @@ Python. Run from the repository root after changing the task:
 
 from pathlib import Path
 
-from reachrl import tasks
-from reachrl.config import default_config
+from reachrl.paper import tasks
+from reachrl.paper.config import default_config
 
 
 def main() -> None:

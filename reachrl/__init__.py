@@ -13,42 +13,34 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .demos import Demonstrations
-    from .ds import DynamicalSystem, Trajectory, gamma, joint_limit_factor
-    from .gmr import GMR, ModulationBasis
-    from .learning_result import LearningResult
-    from .nac import Interrupted, NACConfig, learn, learn_many
-    from .robot import IKResult, Robot, URDFError
-    from .scene import Box, Capsule, Cylinder, Scene, Sphere
-    from .task import Task
-    from .task_file import TaskFileError, TaskSetup, load_task
+    from .imitation import GMR, Demonstrations, ModulationBasis
+    from .learning import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
+    from .taskfile import TaskFileError, TaskSetup, load_task
+    from .world import (
+        Box,
+        Capsule,
+        Cylinder,
+        DynamicalSystem,
+        IKResult,
+        Robot,
+        Scene,
+        Sphere,
+        Trajectory,
+        URDFError,
+        gamma,
+        joint_limit_factor,
+    )
 
-#: Public name -> the module that defines it.
+#: Public name -> the subpackage that exports it.
 _HOME = {
-    "Demonstrations": "demos",
-    "DynamicalSystem": "ds",
-    "Trajectory": "ds",
-    "gamma": "ds",
-    "joint_limit_factor": "ds",
-    "GMR": "gmr",
-    "ModulationBasis": "gmr",
-    "Interrupted": "nac",
-    "LearningResult": "learning_result",
-    "NACConfig": "nac",
-    "Task": "task",
-    "learn": "nac",
-    "learn_many": "nac",
-    "IKResult": "robot",
-    "Robot": "robot",
-    "URDFError": "robot",
-    "Box": "scene",
-    "Capsule": "scene",
-    "Cylinder": "scene",
-    "Scene": "scene",
-    "Sphere": "scene",
-    "TaskFileError": "task_file",
-    "TaskSetup": "task_file",
-    "load_task": "task_file",
+    **dict.fromkeys(["Demonstrations", "GMR", "ModulationBasis"], "imitation"),
+    **dict.fromkeys(["Interrupted", "LearningResult", "NACConfig", "Task", "learn", "learn_many"], "learning"),
+    **dict.fromkeys(["TaskFileError", "TaskSetup", "load_task"], "taskfile"),
+    **dict.fromkeys(
+        ["Box", "Capsule", "Cylinder", "DynamicalSystem", "IKResult", "Robot", "Scene", "Sphere", "Trajectory", "URDFError"],
+        "world",
+    ),
+    **dict.fromkeys(["gamma", "joint_limit_factor"], "world"),
 }
 
 __all__ = [

@@ -7,8 +7,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from reachrl import LearningResult, learn_many, tasks
-from reachrl.config import default_config
+from reachrl import LearningResult, learn_many
+from reachrl.paper import tasks
+from reachrl.paper.config import default_config
 
 RESULTS = Path(__file__).parent.parent / "docs" / "results"
 EXPERIMENTS = ("fig7 distance stop", "fig9 start 23", "fig15 start 9")

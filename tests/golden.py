@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 import reachrl
-from reachrl import tasks
-from reachrl.gmr import ModulationBasis
+from reachrl.imitation.gmr import ModulationBasis
+from reachrl.paper import tasks
 
 DATA = Path(__file__).parent / "data"
 GOLDEN = DATA / "golden_learning.json"

@@ -20,7 +20,7 @@ from committed import EXPERIMENTS, committed_experiment
 from golden import GOLDEN, cases, fitted_tasks, record, stored_tasks
 
 import reachrl
-from reachrl.gmr import ModulationBasis
+from reachrl.imitation.gmr import ModulationBasis
 
 EXPECTED = json.loads(GOLDEN.read_text())
 

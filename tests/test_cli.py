@@ -7,8 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from reachrl import LearningResult, experiments
+from reachrl import LearningResult
 from reachrl.cli import main
+from reachrl.paper.experiments import registry as experiments
 
 
 def test_help_explains_every_command():

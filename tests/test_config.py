@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from reachrl.config import ConfigError, default_config, load_config
+from reachrl.paper.config import ConfigError, default_config, load_config
 
 
 def test_shipped_configs_hold_the_paper_tasks_settings():

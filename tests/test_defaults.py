@@ -11,9 +11,13 @@ from importlib import resources
 import pytest
 
 import reachrl
-from reachrl import _core, config, ds, gmr, nac
-from reachrl.config import DemoConfig, DSConfig, default_config
-from reachrl.task import RewardKind
+from reachrl import _core
+from reachrl.imitation import gmr
+from reachrl.learning import nac_config as nac
+from reachrl.learning.nac_config import RewardKind
+from reachrl.paper import config
+from reachrl.paper.config import DemoConfig, DSConfig, default_config
+from reachrl.world import ds
 
 CORE = _core.defaults()
 OPTIONS = _core.options()

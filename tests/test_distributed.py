@@ -14,7 +14,7 @@ import pytest
 
 from reachrl import LearningResult, NACConfig, learn, learn_many
 from reachrl.cli import main
-from reachrl.distributed import chunks, connect
+from reachrl.learning.distributed import chunks, connect
 
 distributed = pytest.importorskip("distributed")  # a declared test dependency; skipped only without the extra
 

@@ -117,7 +117,7 @@ def test_bad_inputs_name_the_argument():
 
 
 def test_rollout_many_matches_single_rollouts():
-    from reachrl import tasks
+    from reachrl.paper import tasks
 
     task = tasks.box_task()
     ds, arm, scene = task.ds, task.robot, task.scene

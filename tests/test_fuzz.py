@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 import reachrl
 from reachrl import GMR, Box, Capsule, Cylinder, Demonstrations, DynamicalSystem, Robot, Scene, Sphere, URDFError
-from reachrl.config import ConfigError, load_config
+from reachrl.paper.config import ConfigError, load_config
 
 #: What a bad input may raise: anything else (a PanicException from Rust
 #: above all) is a defect.
@@ -336,7 +336,7 @@ TASK_VALUES = st.one_of(
 def test_task_file_mutants_load_or_are_refused_with_a_task_file_error(tmp_path_factory, edits):
     """The worked example with up to three values replaced at random loads
     into a usable task or is refused with a TaskFileError naming the file."""
-    from reachrl.task_file import TaskFileError, load_task
+    from reachrl.taskfile import TaskFileError, load_task
 
     root = TASK_FILE.parents[2]
     lines = (

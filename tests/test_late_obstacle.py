@@ -6,8 +6,9 @@ reports and views."""
 import numpy as np
 import pytest
 
-from reachrl import experiments, report, tasks
-from reachrl.late_obstacle import (
+from reachrl.paper import report, tasks
+from reachrl.paper.experiments import registry as experiments
+from reachrl.paper.experiments.late_obstacle import (
     LATE_BANDS,
     LATE_FRACTION,
     LATE_MODES,
@@ -18,7 +19,7 @@ from reachrl.late_obstacle import (
     choose,
     with_obstacle,
 )
-from reachrl.view import views_of
+from reachrl.viewer import views_of
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +51,7 @@ def test_every_candidate_is_met_late_with_free_ends(coarse):
 
 
 def test_a_task_without_late_obstacles_is_refused(monkeypatch, tmp_path):
-    import reachrl.late_obstacle as lo
+    import reachrl.paper.experiments.late_obstacle as lo
 
     monkeypatch.setattr(lo, "LATE_FRACTION", 1.01)  # nothing can be met that late
     with pytest.raises(ValueError, match="no late obstacle on this task"):
@@ -58,7 +59,7 @@ def test_a_task_without_late_obstacles_is_refused(monkeypatch, tmp_path):
 
 
 def test_a_screen_of_other_settings_is_not_reused(tmp_path):
-    from reachrl.results import write_json
+    from reachrl._io import write_json
 
     out = tmp_path / "late"
     out.mkdir()

@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reachrl import NACConfig, tasks
+from reachrl import NACConfig
 from reachrl._defaults import DEFAULTS
+from reachrl.paper import tasks
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benches"))

@@ -4,7 +4,8 @@ import matplotlib.image as mpimg
 import numpy as np
 from problems import make_demos
 
-from reachrl import GMR, plots
+from reachrl import GMR
+from reachrl.views import paper_figures as plots
 
 
 def test_fig3_has_two_panels_per_joint_and_saves_png_and_pdf(tmp_path):

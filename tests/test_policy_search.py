@@ -11,8 +11,9 @@ import pytest
 from problems import make_demos
 
 import reachrl
-from reachrl import GMR, DynamicalSystem, NACConfig, Task, learn, learn_many, tasks
-from reachrl.policy_search import CMAESConfig, PIBBConfig, PoWERConfig, exploration_factor, method_config
+from reachrl import GMR, DynamicalSystem, NACConfig, Task, learn, learn_many
+from reachrl.learning.policy_search import CMAESConfig, PIBBConfig, PoWERConfig, exploration_factor, method_config
+from reachrl.paper import tasks
 
 BLACK_BOX = ["pibb", "power", "cmaes"]
 
@@ -68,8 +69,8 @@ def test_each_method_solves_the_box_task(method):
 
 def test_results_do_not_depend_on_threads():
     code = (
-        "import json, reachrl; from reachrl import tasks; t = tasks.box_task(); "
-        "c = tasks.default_config('box').nac.replace(max_trials=400); "
+        "import json, reachrl; from reachrl.paper import config, tasks; t = tasks.box_task(); "
+        "c = config.default_config('box').nac.replace(max_trials=400); "
         "rs = [reachrl.learn(t, c, seed=3, learner=1, method=m) for m in ('pibb', 'power', 'cmaes')]; "
         "print(json.dumps([[r.trials, r.means.tolist(), r.rewards.tolist()] for r in rs]))"
     )

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from reachrl import report
 from reachrl.cli import main
+from reachrl.paper import report
 
 DOCS = Path(__file__).parent.parent / "docs"
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from reachrl import LearningResult, NACConfig, Trajectory, learn
-from reachrl.experiments import RunStore
+from reachrl.learning.run_store import RunStore
 
 
 @pytest.fixture(scope="module")

@@ -44,7 +44,7 @@ def test_shapes_keep_their_fields_as_tuples_of_floats():
 def test_the_drawings_rotation_is_the_cores():
     """``rotation`` (the figures' and the view's) places a box's corners where
     the core's collision test finds the box."""
-    from reachrl.scene import rotation
+    from reachrl.world.scene import rotation
 
     np.testing.assert_allclose(rotation([0.0, 0.0, np.pi / 2]) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-15)
     box = Box(center=(0.1, -0.2, 0.3), size=(0.4, 0.1, 0.02), rpy=(0.3, -0.7, 1.1), name="slab")

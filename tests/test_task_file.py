@@ -14,7 +14,7 @@ import pytest
 
 from reachrl import LearningResult, Scene, load_task
 from reachrl.cli import main
-from reachrl.task_file import TaskFileError
+from reachrl.taskfile import TaskFileError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "tasks" / "arm7.toml"

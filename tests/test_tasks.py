@@ -4,8 +4,9 @@ every link, a blocked unlearned path, a feasible route, no start in collision.""
 import numpy as np
 import pytest
 
-from reachrl import NACConfig, Scene, learn, tasks
-from reachrl.config import default_config
+from reachrl import NACConfig, Scene, learn
+from reachrl.paper import tasks
+from reachrl.paper.config import default_config
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 
 import reachrl
 from reachrl.cli import main
-from reachrl.view import ArmDrawing, save_view, shape_points, task_view
+from reachrl.views.html import ArmDrawing, save_view, shape_points, task_view, view
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "tasks" / "arm7.toml"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -52,7 +52,7 @@ def test_shape_points_span_their_sizes():
 
 def test_a_view_holds_the_paths_the_arm_and_its_frames(learned):
     task, result = learned
-    fig = result.view(task)
+    fig = view(task, result)
     names = [t.name for t in fig.data]
     assert names[0] == "arm"
     assert "learned (DS)" in names and "unlearned (DS)" in names and "learned modulation alone" in names
@@ -69,7 +69,7 @@ def test_a_view_holds_the_paths_the_arm_and_its_frames(learned):
 
 def test_the_page_is_self_contained_and_small(learned, tmp_path):
     task, result = learned
-    path = save_view(result.view(task), tmp_path / "view.html")
+    path = save_view(view(task, result), tmp_path / "view.html")
     text = path.read_text()
     assert "<script src=" not in text and "cdn" not in text.split("const VIEWS")[1].lower()
     assert path.stat().st_size < 8e6  # plotly.js (about 4.7 MB) and a 100-step result
@@ -99,7 +99,7 @@ def _open(page: Path, frame: str, tmp_path: Path) -> tuple[np.ndarray, str]:
 @pytest.mark.skipif(CHROMIUM is None, reason="needs chromium (.ci/run installs Debian's package)")
 def test_chromium_draws_the_view_and_the_slider_moves_the_arm(learned, tmp_path):
     task, result = learned
-    page = save_view(result.view(task), tmp_path / "view.html")
+    page = save_view(view(task, result), tmp_path / "view.html")
     start, log = _open(page, "l0", tmp_path)
     later, _ = _open(page, f"l{task.ds.n_samples // 2}", tmp_path)
     console = [line for line in log.splitlines() if "CONSOLE" in line]
@@ -128,6 +128,6 @@ def test_every_command_that_writes_results_can_be_viewed(tmp_path, capsys):
 
 def test_a_task_without_a_learner_shows_its_unlearned_movement(learned):
     task, _ = learned
-    fig = task.view()
+    fig = view(task)
     assert [f.name for f in fig.frames][0] == "u0" and "learned (DS)" not in [t.name for t in fig.data]
     assert task_view(task).layout.sliders[0].steps[0].label == "0.00"

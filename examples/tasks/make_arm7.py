@@ -89,7 +89,7 @@ def write_meshes(folder: Path = MESHES) -> None:
 def demonstrations(count: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
     """The example's demonstrations (a ``reachrl.Demonstrations``)."""
     from reachrl import Demonstrations, Robot
-    from reachrl.tasks import hand_path
+    from reachrl.paper.tasks import hand_path
 
     arm = Robot.from_urdf(URDF, tip_offset=TIP_OFFSET, package_dirs=[ROOT / "urdf"])
     rng = np.random.default_rng(seed)

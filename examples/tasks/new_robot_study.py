@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 import reachrl
-from reachrl.results import write_json
-from reachrl.tasks import hand_path
+from reachrl._io import write_json
+from reachrl.paper.tasks import hand_path
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The iiwa's posture toward which IK resolves the redundancy: elbow up, hand down.

@@ -1,0 +1,7 @@
+"""``python -m reachrl.cli``: the ``reachrl`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

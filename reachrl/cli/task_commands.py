@@ -1,0 +1,114 @@
+"""The commands of a user's task file, ``check`` and ``learn``, and ``view``
+for any result."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def check(args: argparse.Namespace) -> int:
+    from ..taskfile.load import load_task
+    from ..taskfile.run import check_task
+
+    setup = load_task(args.task_file)
+    task, robot = setup.task, setup.task.robot
+    assert robot is not None and task.scene is not None
+    rep = check_task(setup)
+    model = setup.model
+    print(f"{args.task_file}: valid")
+    print(
+        f"  robot         {robot.name}: {robot.dof} joints ({', '.join(robot.joint_names)}), "
+        f"{len(robot.collision_links)} links collision-tested, self-collision {'on' if robot.self_collision else 'off'}"
+    )
+    if robot.ignored_mesh_links:
+        print(f"                mesh geometry ignored on {robot.ignored_mesh_links}")
+    d = setup.demonstrations
+    print(
+        f"  demonstrations {len(d)}, each {d.mean_duration:.2f} s on average; model K = {model.n_components}; step {task.ds.dt} s"
+    )
+    print(
+        f"  scene         {len(task.scene.obstacles)} obstacle(s) {[o.name for o in task.scene.obstacles]}, "
+        f"{len(task.scene.forbidden)} forbidden volume(s)"
+    )
+    for label, q in (("start", task.start), ("goal", task.goal)):
+        hand = robot.hand_position(q)
+        clear = float(robot.distance(q, task.scene)) if task.scene.obstacles else float("inf")
+        print(f"  {label:<13} hand at ({hand[0]:.3f}, {hand[1]:.3f}, {hand[2]:.3f}) m, clearance {1000 * clear:.1f} mm")
+    print("  unlearned movement (the demonstrated means):")
+    if rep.blocked_steps:
+        print(
+            f"    BLOCKED at {rep.blocked_steps} of {task.ds.n_samples - 1} steps, first at t = {rep.first_blocked_time:.2f} s "
+            f"(nearest obstacle: {rep.nearest_obstacle})"
+        )
+    else:
+        print("    never blocked")
+    if task.scene.forbidden:
+        if rep.forbidden_steps:
+            first = f"first at t = {rep.first_forbidden_time:.2f} s"
+            print(f"    hand INSIDE a forbidden volume at {rep.forbidden_steps} samples, {first}")
+        else:
+            print("    hand never inside a forbidden volume")
+    print(f"    clearance along it: {1000 * rep.min_clearance:.1f} mm at least (t = {rep.min_clearance_time:.2f} s)")
+    ends = f"{rep.final_distance:.3f} rad / {1000 * rep.hand_distance:.1f} mm"
+    print(f"    ends {ends} from the goal (success needs {setup.config.success_distance} rad)")
+    if args.json:
+        from .._io import write_json
+
+        write_json(args.json, {"task_file": str(setup.path), "unlearned": rep.to_dict(), "settings": setup.settings})
+        print(f"  saved {args.json}")
+    return 0
+
+
+def learn(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from ..learning.result import Interrupted
+    from ..taskfile.load import load_task
+    from ..taskfile.run import learn_task
+
+    setup = load_task(args.task_file)
+    if args.learners is not None:
+        setup = replace(setup, learners=args.learners, settings={**setup.settings, "learners_override": args.learners})
+    if args.seed is not None:
+        setup = replace(setup, seed=args.seed, settings={**setup.settings, "seed_override": args.seed})
+    if args.threads is not None:
+        setup = replace(setup, threads=args.threads)
+    out = Path(args.out or f"results/{setup.path.stem}")
+    executor = None
+    if args.dask:
+        from ..learning.distributed import connect
+
+        executor = connect(args.dask)
+    try:
+        s = learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=not args.no_figures)
+    except Interrupted as exc:
+        print(
+            f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
+        )
+        return 130
+    finally:
+        if executor is not None:
+            executor.close()
+    b = s["best"]
+    print(f"{setup.task.name}: {s['solved']} of {s['learners']} learners solved it, median {s['median_trials']:.0f} trials")
+    print(
+        f"  best: learner {s['best_learner']}, {'solved' if s['success'] else 'NOT solved'} in {b['trials']} trials; ends "
+        f"{b['final_distance_rad']:.4f} rad / {1000 * b['hand_distance_m']:.1f} mm from the goal, "
+        f"{b['blocked_steps']} blocked steps, clearance {1000 * b['min_clearance_m']:.1f} mm"
+    )
+    print(f"  {s['wall_time_s']:.1f} s; trajectory {out / 'trajectory.csv'}, summary {out / 'summary.json'}")
+    return 0 if s["success"] else 1
+
+
+def view(args: argparse.Namespace) -> int:
+    from ..viewer import views_of
+    from ..views.html import save_view
+
+    views, title = views_of(args.result)
+    out = Path(args.out or (Path(args.result) if Path(args.result).is_dir() else Path(args.result).parent) / "view.html")
+    save_view(views, out, title=title)
+    size = out.stat().st_size / 1e6
+    print(f"wrote {out} ({len(views)} view{'s' if len(views) > 1 else ''}, {size:.1f} MB): open it in a browser")
+    return 0

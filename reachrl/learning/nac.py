@@ -1,0 +1,96 @@
+"""The episodic Natural Actor-Critic over the GMM means (paper section 2.3,
+eq 15-32), run by the Rust core: one learner, or a batch of learners in
+parallel on the core's rayon pool with the GIL released.
+
+The inputs are checked by :mod:`reachrl.learning.entry`, which chooses this
+learner or a black-box one and a local or a Dask executor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from .. import _core
+from .nac_config import NACConfig
+from .result import Interrupted, LearningResult
+from .task import Task
+
+
+def run(task: Task, config: NACConfig, seed: int, learner: int) -> LearningResult:
+    """One NAC learner on ``task``, its random streams seeded by ``(seed, learner, trial)``.
+
+    Returns
+    -------
+    LearningResult
+    """
+    r = _core.learn(task._core(config), config._core(), seed, learner)
+    return LearningResult._from_core(r, task, seed, learner)
+
+
+def run_many(
+    tasks: Sequence[Task],
+    configs: Sequence[NACConfig],
+    seeds: Sequence[int],
+    learners: Sequence[int],
+    threads: int | None,
+    progress: bool = False,
+    description: str = "learners",
+    on_result: Callable[[int, LearningResult], None] | None = None,
+) -> list[LearningResult]:
+    """NAC learners ``i`` of ``(tasks[i], configs[i], seeds[i], learners[i])``
+    in parallel on ``threads`` threads (None: all cores); results in input
+    order, ``on_result(i, result)`` as each finishes.
+
+    Returns
+    -------
+    list of LearningResult
+
+    Raises
+    ------
+    reachrl.Interrupted
+        On Ctrl-C, with the results of the learners that finished.
+    """
+    n = len(tasks)
+    if n == 0:
+        return []
+    batch = _core.BatchRun(
+        [t._core(c) for t, c in zip(tasks, configs, strict=True)],
+        [c._core() for c in configs],
+        list(seeds),
+        list(learners),
+        threads,
+    )
+    results: list[LearningResult | None] = [None] * n
+
+    def collect(pairs: list[tuple[int, _core.LearningResult]]) -> None:
+        for i, r in pairs:
+            result = LearningResult._from_core(r, tasks[i], seeds[i], learners[i])
+            results[i] = result
+            if on_result is not None:
+                on_result(i, result)
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n, desc=description, unit="learner", leave=False)
+    try:
+        while not batch.wait(0.1):
+            collect(batch.take_finished())
+            if bar is not None:
+                bar.n = batch.learners_done
+                bar.set_postfix(trials=batch.trials_done, refresh=False)
+                bar.refresh()
+        collect(batch.join())
+    except KeyboardInterrupt:
+        batch.cancel()
+        collect(batch.join())
+        raise Interrupted(results) from None
+    except BaseException:
+        batch.cancel()  # e.g. on_result failed: stop the workers, then report it
+        batch.join()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return [r for r in results if r is not None]

@@ -1,0 +1,386 @@
+"""A user's whole problem in one TOML file: the robot, the demonstrations,
+the model, the task, the scene and the learner's settings. Paths are relative
+to the file. ::
+
+    [robot]              # urdf; base_link, tip_link, tip_offset, package_dirs,
+                         # ignore_meshes, self_collision
+    [demonstrations]     # file: CSV (columns demo, t, one per joint, named as
+                         # in the URDF) or npz; dt: the reproduction's step
+    [model]              # n_components (an int, or "bic" with bic_range),
+                         # reg_covar, init, seed
+    [task]               # start, goal: joint vectors or "demonstrations";
+                         # reward = "reach" | "forbidden"; duration; name
+    [ds]                 # alpha, beta, contact
+    [[scene.obstacles]]  # type = "box" | "sphere" | "cylinder" | "capsule";
+                         # center; size | radius, length; rpy; name
+    [[scene.forbidden]]  # the same shapes, tested on the hand point
+    [learning]           # any NACConfig field; learners, threads, seed;
+                         # method = "nac" | "pibb" | "power" | "cmaes"
+    [learning.pibb]      # the method's settings (PIBBConfig, PoWERConfig, CMAESConfig)
+
+:func:`load_task` reads it into a :class:`TaskSetup`, the ``reachrl check``
+and ``reachrl learn`` commands' input. Every error names the file, the
+table and the key, and says what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from .._arrays import Float
+from ..imitation.demos import Demonstrations
+from ..imitation.gmr import GMR, REG_COVAR
+from ..learning.nac_config import NACConfig, RewardKind
+from ..learning.policy_search import MethodConfig
+from ..learning.task import Task
+from ..settings.toml import ConfigError, DSConfig, build_table, nac_table, read_toml
+from ..world.ds import DynamicalSystem
+from ..world.robot import Robot
+from ..world.scene import Box, Capsule, Cylinder, Scene, Shape, Sphere
+from .tables import Table, TaskFileError
+
+#: The tables a task file may have.
+TABLES = ("robot", "demonstrations", "model", "task", "ds", "scene", "learning")
+#: How many learners ``reachrl learn`` runs unless ``[learning] learners`` says.
+DEFAULT_LEARNERS = 8
+#: The candidate numbers of components of ``n_components = "bic"``.
+DEFAULT_BIC_RANGE = (2, 10)
+#: The keys of each shape type in ``[[scene.obstacles]]`` and ``[[scene.forbidden]]``.
+SHAPE_KEYS = {
+    "box": ("center", "size", "rpy"),
+    "sphere": ("center", "radius"),
+    "cylinder": ("center", "radius", "length", "rpy"),
+    "capsule": ("center", "radius", "length", "rpy"),
+}
+
+
+@dataclass(frozen=True)
+class TaskSetup:
+    """Everything a task file describes, ready to learn.
+
+    Attributes
+    ----------
+    path : Path
+        The task file.
+    task : Task
+        The learning problem (robot, scene, model tables, start, goal).
+    config : NACConfig
+        The learner's settings (``[learning]`` over the package's defaults).
+    demonstrations : Demonstrations
+        As read from the demonstrations file.
+    model : GMR
+        The model fitted to them.
+    learners : int
+        How many learners to run (``[learning] learners``).
+    threads : int or None
+        Worker threads (None: all cores).
+    seed : int
+        The learners' seed.
+    settings : dict
+        The file's tables with paths made absolute: what the results record.
+    method : str
+        The learner (``[learning] method``: "nac", "pibb", "power" or "cmaes").
+    method_settings : PIBBConfig, PoWERConfig, CMAESConfig or None
+        A black-box method's ``[learning.<method>]`` table.
+    """
+
+    path: Path
+    task: Task
+    config: NACConfig
+    demonstrations: Demonstrations
+    model: GMR
+    learners: int
+    threads: int | None
+    seed: int
+    settings: dict[str, Any]
+    method: str = "nac"
+    method_settings: MethodConfig | None = None
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The robot's joint names, as the URDF gives them."""
+        assert self.task.robot is not None
+        return self.task.robot.joint_names
+
+
+def _robot(t: Table) -> Robot:
+    urdf = t.existing("urdf", t.path("urdf"), "URDF file")
+    dirs = t.get("package_dirs", list, [])
+    if not all(isinstance(d, str) for d in dirs):
+        raise t.error("package_dirs", f"expected a list of folder names, got {dirs!r}")
+    package_dirs = [t.existing("package_dirs", (t.file.parent / d).resolve(), "folder") for d in dirs]
+    offset = t.vector("tip_offset", 3, (0.0, 0.0, 0.0), " (metres, in the tip link's frame)")
+    try:
+        robot = Robot.from_urdf(
+            urdf,
+            base_link=t.get("base_link", str),
+            tip_link=t.get("tip_link", str),
+            tip_offset=tuple(float(v) for v in offset),
+            ignore_meshes=t.get("ignore_meshes", bool, False),
+            package_dirs=package_dirs,
+            self_collision=t.get("self_collision", bool, False),
+        )
+    except ValueError as exc:  # URDFError included
+        raise t.error("urdf", str(exc)) from None
+    t.finish()
+    return robot
+
+
+def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
+    file = t.existing("file", t.path("file"), "demonstration file")
+    if file.suffix not in (".csv", ".npz"):
+        raise t.error("file", f"expected a .csv or .npz file, got {file.name!r}")
+    try:
+        demos = Demonstrations.load(file)
+    except ValueError as exc:
+        raise t.error("file", str(exc)) from None
+    if demos.joint_names != robot.joint_names:
+        raise t.error(
+            "file",
+            f"{file.name} has the joints {demos.joint_names}, but the robot's chain has {robot.joint_names} "
+            "(name the columns as the URDF names the joints, in chain order)",
+        )
+    dt = t.positive("dt", demos.dt)
+    t.finish()
+    return demos, dt
+
+
+def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
+    k = t.raw("n_components") if t.has("n_components") else 6
+    reg = t.get("reg_covar", float, REG_COVAR)
+    if reg < 0:
+        raise t.error("reg_covar", f"expected a non-negative number, got {reg!r}")
+    init = t.get("init", str, "time-bins")
+    if init not in ("time-bins", "kmeans"):
+        raise t.error("init", f"expected 'time-bins' or 'kmeans', got {init!r}")
+    seed = t.get("seed", int, 0)
+    if seed < 0:
+        raise t.error("seed", f"expected a non-negative integer, got {seed!r}")
+    try:
+        if k == "bic":
+            lo, hi = t.vector("bic_range", 2, DEFAULT_BIC_RANGE, " (the smallest and largest K)")
+            if lo != int(lo) or hi != int(hi) or not 1 <= lo <= hi:
+                raise t.error("bic_range", f"expected two integers 1 <= low <= high, got {[lo, hi]}")
+            candidates = range(int(lo), int(hi) + 1)
+            model = GMR.select(demos, candidates, duration=duration, reg_covar=reg, init=init, random_state=seed)
+        elif isinstance(k, int) and not isinstance(k, bool) and k >= 1:
+            if t.has("bic_range"):
+                raise t.error("bic_range", 'only with n_components = "bic"')
+            model = GMR(n_components=k, init=init, reg_covar=reg, random_state=seed).fit(demos, duration=duration)
+        else:
+            raise t.error("n_components", f'expected a positive integer or "bic", got {k!r}')
+    except TaskFileError:
+        raise
+    except ValueError as exc:
+        raise t.error("n_components", str(exc)) from None
+    t.finish()
+    return model
+
+
+def _configuration(t: Table, key: str, robot: Robot, demos: Demonstrations, mean: Float) -> Float:
+    value = t.raw(key) if t.has(key) else "demonstrations"
+    if value == "demonstrations":
+        return mean
+    q = t.vector(key, robot.dof, what=f' (one angle per joint {robot.joint_names}) or "demonstrations"')
+    lim = robot.joint_limits
+    outside = [n for n, v, (lo, hi) in zip(robot.joint_names, q, lim) if not lo <= v <= hi]
+    if outside:
+        raise t.error(key, f"joint(s) {outside} outside their URDF limits")
+    return q
+
+
+def _shape(file: Path, group: str, i: int, data: Any) -> Shape:
+    t = Table(file, f"scene.{group}", data, label=f"[[scene.{group}]] number {i + 1}")
+    kind = t.get("type", str, required=True)
+    if kind not in SHAPE_KEYS:
+        raise t.error("type", f"expected one of {list(SHAPE_KEYS)}, got {kind!r}")
+    extra = sorted(set(t.data) - {"type", "name", *SHAPE_KEYS[kind]})
+    if extra:
+        raise t.error(extra[0], f"not a key of a {kind} (its keys: type, name, {', '.join(SHAPE_KEYS[kind])})")
+    name = t.get("name", str, f"{kind} {i + 1}")
+    center = t.vector("center", 3, what=" (metres, in the robot's base frame)").tolist()
+    rpy = t.vector("rpy", 3, (0.0, 0.0, 0.0), " (roll, pitch, yaw in radians)").tolist() if "rpy" in SHAPE_KEYS[kind] else []
+    shape: Shape
+    if kind == "box":
+        size = t.vector("size", 3, what=" (full edge lengths, metres)")
+        if not (size > 0).all():
+            raise t.error("size", f"expected 3 positive edge lengths, got {size.tolist()}")
+        shape = Box(center=center, size=size.tolist(), rpy=rpy, name=name)
+    else:
+        radius = t.positive("radius")
+        if kind == "sphere":
+            shape = Sphere(center=center, radius=radius, name=name)
+        else:
+            length = t.positive("length")
+            cls = Cylinder if kind == "cylinder" else Capsule
+            shape = cls(center=center, radius=radius, length=length, rpy=rpy, name=name)
+    t.finish()
+    return shape
+
+
+def _scene(file: Path, data: Any) -> Scene:
+    t = Table(file, "scene", data)
+    groups: dict[str, list[Shape]] = {}
+    for group in ("obstacles", "forbidden"):
+        items = t.raw(group) if t.has(group) else []
+        if not isinstance(items, list):
+            raise t.error(group, f"expected an array of tables ([[scene.{group}]]), got {items!r}")
+        try:
+            groups[group] = [_shape(file, group, i, item) for i, item in enumerate(items)]
+        except TaskFileError:
+            raise
+        except ValueError as exc:
+            raise t.error(group, str(exc)) from None
+    t.finish()
+    return Scene(groups["obstacles"], groups["forbidden"])
+
+
+def _method(t: Table) -> tuple[str, MethodConfig | None]:
+    """``method`` and its ``[learning.<method>]`` settings."""
+    from ..learning.policy_search import METHODS, method_config
+
+    method = t.get("method", str, "nac")
+    if method not in METHODS:
+        raise t.error("method", f"expected one of {list(METHODS)}, got {method!r}")
+    for other in METHODS:
+        if other != method and isinstance(t.data.get(other), dict):
+            raise t.error(other, f"settings for {other!r}, but method = {method!r}")
+    if method == "nac":
+        if isinstance(t.data.get("nac"), dict):
+            raise t.error("nac", "the NAC's settings are the keys of [learning] itself")
+        return method, None
+    table = t.raw(method) if t.has(method) else {}
+    if not isinstance(table, dict):
+        raise t.error(method, f"expected a table [learning.{method}], got {table!r}")
+    try:
+        return method, method_config(method, table)
+    except ValueError as exc:
+        raise TaskFileError(f"{t.file}: [learning.{method}] {exc}") from None
+
+
+def _learning(t: Table) -> tuple[NACConfig, int, int | None, int]:
+    learners = t.get("learners", int, DEFAULT_LEARNERS)
+    if not 1 <= learners <= 100_000:
+        raise t.error("learners", f"expected an integer from 1 to 100000, got {learners!r}")
+    threads = t.get("threads", int)
+    if threads is not None and not 1 <= threads <= 4096:
+        raise t.error("threads", f"expected an integer from 1 to 4096, got {threads!r}")
+    seed = t.get("seed", int, 0)
+    if not 0 <= seed < 2**64:
+        raise t.error("seed", f"expected a non-negative integer below 2**64, got {seed!r}")
+    from ..learning.policy_search import METHODS
+
+    nac = {k: v for k, v in t.data.items() if k not in ("learners", "threads", "seed", "method", *METHODS)}
+    try:
+        config = nac_table(nac, NACConfig(), section="learning")
+    except ConfigError as exc:
+        raise TaskFileError(f"{t.file}: {exc}") from None
+    return config, learners, threads, seed
+
+
+def _jsonable(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _jsonable(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_jsonable(v) for v in data]
+    if isinstance(data, float) and not math.isfinite(data):
+        return str(data)
+    return data
+
+
+def load_task(path: str | os.PathLike[str]) -> TaskSetup:
+    """Read a task file (see the module's documentation for its tables).
+
+    The demonstrations' joints must be the robot's, named and ordered as in
+    the URDF; start and goal default to the demonstrations' mean start and
+    goal; the movement's duration to their mean duration. The start and
+    goal must be collision-free.
+
+    Returns
+    -------
+    TaskSetup
+
+    Raises
+    ------
+    FileNotFoundError
+        When the task file does not exist.
+    TaskFileError
+        For anything in it that cannot be used, with the file, table and key named.
+    """
+    data = read_toml(path, "task file", TaskFileError)
+    file = Path(path).resolve()
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise TaskFileError(f"{file}: unknown table(s) {unknown}; known: {list(TABLES)}")
+    for required in ("robot", "demonstrations"):
+        if required not in data:
+            raise TaskFileError(f"{file}: missing table [{required}]")
+
+    robot = _robot(Table(file, "robot", data["robot"]))
+    demos, dt = _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
+    task_t = Table(file, "task", data.get("task", {}))
+    duration = task_t.positive("duration", demos.mean_duration)
+    model = _model(Table(file, "model", data.get("model", {})), demos, duration)
+    ds_t = Table(file, "ds", data.get("ds", {}))
+    try:
+        ds_cfg = build_table(DSConfig, "ds", ds_t.data)
+    except ConfigError as exc:
+        raise TaskFileError(f"{file}: {exc}") from None
+    try:
+        ds = DynamicalSystem(
+            alpha=ds_cfg.alpha,
+            beta=ds_cfg.beta,
+            dt=dt,
+            duration=duration,
+            robot=robot,
+            contact=ds_cfg.contact,
+            gamma_power=ds_cfg.gamma_power,
+        )
+    except ValueError as exc:  # a rate too fast for dt, a duration shorter than dt
+        raise TaskFileError(f"{file}: [ds] / [task] duration / [demonstrations] dt: {exc}") from None
+    scene = _scene(file, data.get("scene", {}))
+    if scene.obstacles and not robot.collision_links:
+        raise TaskFileError(
+            f"{file}: [[scene.obstacles]] has {len(scene.obstacles)} obstacle(s), but no link of the robot has "
+            "collision geometry"
+            + (f" (ignore_meshes = true skipped {robot.ignored_mesh_links})" if robot.ignored_mesh_links else "")
+            + ": nothing could ever be blocked"
+        )
+    start = _configuration(task_t, "start", robot, demos, demos.mean_start())
+    goal = _configuration(task_t, "goal", robot, demos, demos.mean_goal())
+    for key, q in (("start", start), ("goal", goal)):
+        touching = robot.touches(q, scene)
+        if touching:
+            pairs = ", ".join(f"{a} - {b}" for a, b in touching)
+            raise task_t.error(key, f"the arm is in collision there ({pairs})")
+    reward: RewardKind = task_t.get("reward", str, "reach")
+    if reward not in ("reach", "forbidden"):
+        raise task_t.error("reward", f"expected 'reach' or 'forbidden', got {reward!r}")
+    if reward == "forbidden" and not scene.forbidden:
+        raise task_t.error("reward", "'forbidden' needs [[scene.forbidden]] volumes")
+    name = task_t.get("name", str, file.stem)
+    task_t.finish()
+    learning = Table(file, "learning", data.get("learning", {}))
+    method, method_settings = _method(learning)
+    config, learners, threads, seed = _learning(learning)
+
+    basis = model.modulation_basis(ds.times)
+    task = Task(basis, start, goal, ds, robot, scene, reward=reward, name=name)
+    settings = _jsonable(data)
+    settings["robot"]["urdf"] = str(Table(file, "robot", data["robot"]).path("urdf"))
+    settings["demonstrations"]["file"] = str(Table(file, "demonstrations", data["demonstrations"]).path("file"))
+    settings["learning"] = {
+        **{f.name: getattr(config, f.name) for f in fields(NACConfig)},
+        "learners": learners,
+        "threads": threads,
+        "seed": seed,
+    }
+    settings["model"] = {**settings.get("model", {}), "n_components_fitted": model.n_components}
+    if method_settings is not None:
+        settings["learning"][method] = {f.name: getattr(method_settings, f.name) for f in fields(method_settings)}
+    settings["learning"]["method"] = method
+    return TaskSetup(file, task, config, demos, model, learners, threads, seed, _jsonable(settings), method, method_settings)

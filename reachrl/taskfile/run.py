@@ -1,0 +1,255 @@
+"""What ``reachrl check`` and ``reachrl learn`` do with a task file.
+
+:func:`check_task` rolls out the unlearned movement and reports where it is
+blocked, where the hand enters a forbidden volume and how close the arm
+comes to the obstacles. :func:`learn_task` runs the learners, storing each
+as it finishes under ``OUT/runs/`` so that an interrupted run resumes, and
+writes what a user takes to the robot and to a paper: ``summary.json``, the
+best learned joint trajectory as ``trajectory.csv`` (columns ``t``, then each
+joint's position and velocity), the fitted ``model.npz``, every learner's
+arrays in ``learners.npz``, and the figures ``paths`` and ``joints`` (PNG
+and PDF).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._io import read_json, write_json, write_npz
+from ..learning.entry import learn_many
+from ..learning.result import LearningResult
+from ..learning.run_store import RunStore
+from ..world.ds import Trajectory
+from ..world.scene import Scene
+from .load import TaskSetup
+
+
+@dataclass(frozen=True)
+class PathReport:
+    """How one dynamical-system path meets the scene.
+
+    Attributes
+    ----------
+    blocked_steps : int
+        Steps at which the arm was blocked (it slid or stopped at an obstacle).
+    first_blocked_time : float or None
+        When the first blocked step happened (s).
+    nearest_obstacle : str or None
+        The obstacle nearest the arm at that step.
+    forbidden_steps : int
+        Samples with the hand inside a forbidden volume.
+    first_forbidden_time : float or None
+    min_clearance : float
+        The arm's smallest distance to an obstacle along the path (m; 0 touching).
+    min_clearance_time : float
+    final_distance : float
+        Joint-space distance of the end to the goal (rad).
+    hand_distance : float
+        Distance of the end's hand point to the goal's (m).
+    """
+
+    blocked_steps: int
+    first_blocked_time: float | None
+    nearest_obstacle: str | None
+    forbidden_steps: int
+    first_forbidden_time: float | None
+    min_clearance: float
+    min_clearance_time: float
+    final_distance: float
+    hand_distance: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
+    """How ``traj`` (a rollout of ``setup.task``) meets the task's scene.
+
+    Returns
+    -------
+    PathReport
+    """
+    task = setup.task
+    robot, scene = task.robot, task.scene or Scene()
+    assert robot is not None
+    times = task.ds.times
+    blocked = np.flatnonzero(traj.blocked)
+    nearest = None
+    if len(blocked) and scene.obstacles:
+        q = traj.positions[blocked[0]]
+        nearest = min(scene.obstacles, key=lambda o: float(robot.distance(q, Scene([o])))).name
+    hands = robot.hand_position(traj.positions)
+    inside = np.array([scene.in_forbidden(h) for h in hands]) if scene.forbidden else np.zeros(len(hands), bool)
+    clearance = np.asarray(robot.distance(traj.positions, scene)) if scene.obstacles else np.full(len(hands), np.inf)
+    i = int(np.argmin(clearance))
+    goal_hand = robot.hand_position(task.goal)
+    return PathReport(
+        blocked_steps=len(blocked),
+        first_blocked_time=float(times[blocked[0]]) if len(blocked) else None,
+        nearest_obstacle=nearest,
+        forbidden_steps=int(inside.sum()),
+        first_forbidden_time=float(times[np.argmax(inside)]) if inside.any() else None,
+        min_clearance=float(clearance[i]),
+        min_clearance_time=float(times[i]),
+        final_distance=float(traj.final_distance),
+        hand_distance=float(np.linalg.norm(hands[-1] - goal_hand)),
+    )
+
+
+def check_task(setup: TaskSetup) -> PathReport:
+    """The report of the unlearned movement (the demonstrated means' rollout).
+
+    Returns
+    -------
+    PathReport
+    """
+    return path_report(setup, setup.task.rollout())
+
+
+def best_learner(results: list[LearningResult]) -> int:
+    """The learner whose movement goes to the robot: of the successful ones,
+    the one keeping the largest clearance (the safest path); without a
+    success, the one ending nearest the goal.
+
+    Returns
+    -------
+    int
+    """
+    solved = [i for i, r in enumerate(results) if r.success]
+    if solved:
+        return max(solved, key=lambda i: (results[i].ds_clearance, -i))
+    return min(range(len(results)), key=lambda i: (results[i].ds_distance, i))
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("reachrl")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def learn_task(
+    setup: TaskSetup,
+    out: str | os.PathLike[str],
+    progress: bool = True,
+    executor: Any = None,
+    figures: bool = True,
+    on_result: Callable[[int, LearningResult], None] | None = None,
+) -> dict[str, Any]:
+    """Run the task file's learners and write their results under ``out``.
+
+    Each learner is saved as it finishes (``out/runs/learner_NNNN.npz``),
+    so the same call after an interruption runs only the missing ones; a
+    folder holding results of other settings is refused.
+
+    Returns
+    -------
+    dict
+        The summary also written to ``out/summary.json``.
+    """
+    out = Path(out)
+    marker = out / "settings.json"
+    mine = {"task_file": str(setup.path), "settings": setup.settings}
+    if marker.exists() and read_json(marker) != mine:
+        raise ValueError(f"{out} holds results of other settings ({marker}); resume with the same ones or choose another --out")
+    store = RunStore(out / "runs", (marker, mine))
+    keys = [f"learner_{i:04d}" for i in range(setup.learners)]
+    pending = [i for i, k in enumerate(keys) if not store.has(k)]
+    t0 = time.perf_counter()
+
+    def saved(j: int, r: LearningResult) -> None:
+        store.save(keys[pending[j]], r)
+        if on_result is not None:
+            on_result(pending[j], r)
+
+    if pending:
+        learn_many(
+            setup.task,
+            setup.config,
+            seed=setup.seed,
+            learners=pending,
+            threads=setup.threads if setup.method == "nac" else None,
+            progress=progress,
+            description=f"learning {setup.task.name}",
+            on_result=saved,
+            executor=executor,
+            method=setup.method,  # type: ignore[arg-type]
+            settings=setup.method_settings,
+        )
+    wall = time.perf_counter() - t0
+    results = [LearningResult.load(store.path(k)) for k in keys]
+    best = best_learner(results)
+    chosen = results[best]
+    names = setup.joint_names
+    chosen.ds_trajectory.to_csv(out / "trajectory.csv", names)
+    setup.model.save(out / "model.npz")
+    write_npz(
+        out / "learners.npz",
+        success=np.array([r.success for r in results]),
+        trials=np.array([r.trials for r in results]),
+        means=np.stack([r.means for r in results]),
+        ds_positions=np.stack([r.ds_trajectory.positions for r in results]),
+        ds_blocked=np.stack([r.ds_trajectory.blocked for r in results]),
+        ds_clearance=np.array([r.ds_clearance for r in results]),
+        ds_distance=np.array([r.ds_distance for r in results]),
+        joint_names=np.array(names),
+        times=setup.task.ds.times,
+    )
+    unlearned = setup.task.rollout()
+    per = []
+    for r in results:
+        rep = path_report(setup, r.ds_trajectory)
+        per.append(
+            {
+                "success": r.success,
+                "trials": r.trials,
+                "updates": r.updates,
+                "final_distance_rad": rep.final_distance,
+                "hand_distance_m": rep.hand_distance,
+                "min_clearance_m": rep.min_clearance,
+                "blocked_steps": rep.blocked_steps,
+                "learning_time_s": r.wall_time,
+            }
+        )
+    trials = np.array([p["trials"] for p in per])
+    summary: dict[str, Any] = {
+        "task": setup.task.name,
+        "task_file": str(setup.path),
+        "reachrl_version": _version(),
+        "success": bool(chosen.success),
+        "solved": int(sum(r.success for r in results)),
+        "learners": len(results),
+        "median_trials": float(np.median(trials)),
+        "best_learner": best,
+        "best": per[best],
+        "unlearned": path_report(setup, unlearned).to_dict(),
+        "per_learner": per,
+        "wall_time_s": wall,
+        "files": {
+            "trajectory": "trajectory.csv",
+            "model": "model.npz",
+            "learners": "learners.npz",
+            "figures": ["paths.png", "paths.pdf", "joints.png", "joints.pdf"] if figures else [],
+        },
+        "settings": setup.settings,
+    }
+    if figures:
+        from ..views import drawing, task_figures
+
+        title = f"{setup.task.name}: learner {best}, {chosen.trials} trials"
+        task_figures.task_paths(setup.task, unlearned, chosen.ds_trajectory, title=title, path=out / "paths")
+        task_figures.joint_angles(
+            setup.task, setup.demonstrations, unlearned, chosen.ds_trajectory, joint_names=names, path=out / "joints"
+        )
+        drawing.close_all()
+    write_json(out / "summary.json", summary)
+    return summary

@@ -1,0 +1,279 @@
+"""A robot arm from URDF, computed by the Rust core:
+forward kinematics, the hand's position Jacobian, damped least-squares IK
+and collision tests against a :class:`~reachrl.world.scene.Scene`."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .. import _core
+from .._arrays import Float, as_array
+from .._defaults import DEFAULTS
+from .scene import Scene
+
+URDFError = _core.URDFError
+
+_IK = DEFAULTS["ik"]
+_IKP = DEFAULTS["ik_posture"]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :meth:`Robot.ik`: the configuration, whether the hand is
+    within tolerance of the target, the remaining Cartesian distance (m) and
+    the iterations used."""
+
+    q: Float
+    reached: bool
+    residual: float
+    iterations: int
+
+
+class Robot:
+    """A serial kinematic chain with collision shapes.
+
+    Build one with :meth:`from_urdf` or :meth:`hoap3`. Configurations ``q``
+    are arrays of ``dof`` joint values (radians or metres); methods whose name
+    is plural or that take ``qs`` accept ``(M, dof)`` batches.
+    """
+
+    def __init__(self, core: _core.Robot, spec: tuple[Any, ...]) -> None:
+        self._core = core
+        # What built it: a robot travels to another process as its URDF text.
+        self._spec = spec
+
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        return (Robot.from_urdf_string, self._spec)
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike[str],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
+        ignore_meshes: bool = False,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+        self_collision: bool = False,
+    ) -> Robot:
+        """Load the chain from ``base_link`` (default: the root) to ``tip_link``
+        (default: the one leaf of the tree) of a URDF file.
+
+        The hand point is the tip link's origin plus ``tip_offset`` (in the tip
+        frame). Mesh collision geometry (STL, OBJ, COLLADA) is read and
+        collision-tested as each mesh's convex hull: relative file names from
+        the URDF's folder, ``package://NAME/...`` from a folder ``NAME`` inside
+        one of ``package_dirs`` (as ROS tools and pinocchio resolve them). With
+        ``ignore_meshes`` such links are not collision-tested and are listed in
+        :attr:`ignored_mesh_links`. With ``self_collision`` the links are also
+        tested against each other, except adjacent links, links the same
+        joints move, and pairs that already touch at a rollout's start (links
+        fixed to the base are not tested: put the base in the scene).
+
+        Returns
+        -------
+        Robot
+
+        Raises
+        ------
+        FileNotFoundError
+            When the URDF file cannot be read.
+        URDFError
+            For a description that cannot be used, with the element named
+            (including a missing or malformed mesh file).
+        """
+        try:
+            text = open(path, encoding="utf-8").read()
+        except OSError as exc:
+            raise FileNotFoundError(f"cannot read URDF {os.fspath(path)!r}: {exc.strerror}") from None
+        folder = os.path.dirname(os.path.abspath(path))
+        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs, self_collision)
+
+    @classmethod
+    def from_urdf_string(
+        cls,
+        text: str,
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        tip_offset: Sequence[float] = (0.0, 0.0, 0.0),
+        ignore_meshes: bool = False,
+        base_dir: str | os.PathLike[str] | None = None,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+        self_collision: bool = False,
+    ) -> Robot:
+        """Like :meth:`from_urdf`, from URDF text; relative mesh names are read
+        from ``base_dir``.
+
+        Returns
+        -------
+        Robot
+        """
+        off = as_array(tip_offset, "tip_offset", (3,))
+        offset = (float(off[0]), float(off[1]), float(off[2]))
+        folder = None if base_dir is None else os.fspath(base_dir)
+        dirs = [os.fspath(d) for d in package_dirs]
+        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs, bool(self_collision))
+        return cls(_core.Robot.from_urdf_string(*spec), spec)
+
+    @classmethod
+    def hoap3(cls) -> Robot:
+        """The 4-DOF HOAP-3 right arm of the paper, shipped with reachrl.
+
+        Base frame: the chest, x forward, y left, z up, origin between the
+        shoulders at shoulder height.
+        """
+        return cls.from_urdf_string(_core.Robot.hoap3_urdf())
+
+    @staticmethod
+    def hoap3_urdf() -> str:
+        """The text of the shipped HOAP-3 URDF."""
+        return _core.Robot.hoap3_urdf()
+
+    # -- description ---------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self._core.name
+
+    @property
+    def dof(self) -> int:
+        """Number of movable joints."""
+        return self._core.dof
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self._core.joint_names)
+
+    @property
+    def link_names(self) -> list[str]:
+        """Links of the chain, base first."""
+        return list(self._core.link_names)
+
+    @property
+    def collision_links(self) -> list[str]:
+        """Moving links that carry collision shapes."""
+        return list(self._core.collision_links)
+
+    @property
+    def self_collision(self) -> bool:
+        """Whether the links are also tested against each other."""
+        return self._core.self_collision
+
+    @property
+    def ignored_mesh_links(self) -> list[str]:
+        """Links whose mesh collision geometry is not tested."""
+        return list(self._core.ignored_mesh_links)
+
+    @property
+    def joint_limits(self) -> Float:
+        """``(dof, 2)`` array of ``[lower, upper]`` (infinite for continuous joints)."""
+        return np.column_stack([self._core.lower, self._core.upper])
+
+    # -- kinematics ----------------------------------------------------------
+    def _q(self, q: ArrayLike) -> Float:
+        return as_array(q, "q", (self.dof,))
+
+    def _qs(self, qs: ArrayLike) -> Float:
+        arr = np.asarray(qs, dtype=np.float64)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        return as_array(arr, "q", (None, self.dof))
+
+    def fk(self, q: ArrayLike) -> Float:
+        """The 4 x 4 pose of the hand frame at ``q``."""
+        return self._core.fk(self._q(q))
+
+    def link_poses(self, q: ArrayLike) -> Float:
+        """``(n_links, 4, 4)`` world poses of every link of the chain, base first."""
+        return self._core.link_poses(self._q(q))
+
+    def hand_position(self, q: ArrayLike) -> Float:
+        """The hand point at ``q``; ``(M, dof)`` input gives ``(M, 3)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.hand_positions(self._qs(arr))
+        return out[0] if arr.ndim == 1 else out
+
+    def jacobian(self, q: ArrayLike) -> Float:
+        """The ``(3, dof)`` position Jacobian of the hand point."""
+        return self._core.jacobian(self._q(q))
+
+    def ik(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike | None = None,
+        tolerance: float = _IK["tolerance"],
+        max_iterations: int = _IK["max_iterations"],
+        damping: float = _IK["damping"],
+        restarts: int = _IK["restarts"],
+    ) -> IKResult:
+        """Damped least-squares (Levenberg-Marquardt) IK of the hand point to
+        ``target`` from ``q0`` (default: the middle of the limits), within the
+        joint limits. If the solve from ``q0`` stalls, up to ``restarts``
+        deterministic seeds spread over the limits are tried and the best
+        result is returned; ``reached`` tells whether it is within
+        ``tolerance`` (m) of the target."""
+        tgt = as_array(target, "target", (3,))
+        if q0 is None:
+            lim = self.joint_limits
+            q0 = np.where(np.isfinite(lim).all(axis=1), lim.mean(axis=1), 0.0)
+        q, reached, residual, iterations = self._core.ik(
+            tuple(tgt), self._q(q0), float(tolerance), int(max_iterations), float(damping), int(restarts)
+        )
+        return IKResult(q, bool(reached), float(residual), int(iterations))
+
+    def ik_posture(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike,
+        rest: ArrayLike,
+        gain: float = _IKP["gain"],
+        tolerance: float = _IKP["tolerance"],
+        max_iterations: int = _IKP["max_iterations"],
+        damping: float = _IKP["damping"],
+    ) -> IKResult:
+        """IK that resolves the arm's redundancy toward the posture ``rest``:
+        resolved-rate steps ``dq = J+ e + (I - J+ J) gain (rest - q)`` from
+        ``q0``. Seeded with the previous sample of a hand path, it follows the
+        path smoothly on one branch of the arm."""
+        tgt = as_array(target, "target", (3,))
+        q, reached, residual, iterations = self._core.ik_posture(
+            tuple(tgt), self._q(q0), self._q(rest), float(gain), float(tolerance), int(max_iterations), float(damping)
+        )
+        return IKResult(q, bool(reached), float(residual), int(iterations))
+
+    # -- collision -----------------------------------------------------------
+    def in_collision(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
+        """Whether a link touches an obstacle; a bool array for ``(M, dof)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.in_collision(self._qs(arr), _scene(scene))
+        return bool(out[0]) if arr.ndim == 1 else out
+
+    def distance(self, q: ArrayLike, scene: Scene) -> float | np.ndarray:
+        """Smallest link-obstacle distance (0 in contact); an array for ``(M, dof)``."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.distance(self._qs(arr), _scene(scene))
+        return float(out[0]) if arr.ndim == 1 else out
+
+    def hand_in_forbidden(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
+        """Whether the hand point is inside a forbidden volume."""
+        arr = np.asarray(q, dtype=np.float64)
+        out = self._core.hand_in_forbidden(self._qs(arr), _scene(scene))
+        return bool(out[0]) if arr.ndim == 1 else out
+
+    def touches(self, q: ArrayLike, scene: Scene) -> list[tuple[str, str]]:
+        """The ``(link, obstacle)`` pairs in contact at ``q``."""
+        return list(self._core.touches(self._q(q), _scene(scene)))
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
+
+
+def _scene(scene: Scene) -> _core.Scene:
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a reachrl.Scene, got {type(scene).__name__}")
+    return scene._core
