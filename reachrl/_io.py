@@ -5,6 +5,7 @@ POSIX and Windows, so an interrupted run never leaves a half-written file."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Callable
@@ -31,9 +32,13 @@ def _atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
     return path
 
 
-def write_json(path: str | os.PathLike[str], data: Any) -> Path:
-    """Write ``data`` as indented JSON, atomically."""
-    text = json.dumps(data, indent=2, default=_jsonable) + "\n"
+def write_json(path: str | os.PathLike[str], data: Any, strict: bool = False) -> Path:
+    """Write ``data`` as indented JSON, atomically. ``strict`` writes
+    infinite and NaN floats (a clearance with no obstacle, say) as ``null``,
+    so that any tool reads the file; otherwise they are Python's
+    ``Infinity`` and ``NaN``, which :func:`read_json` reads back as they were
+    (settings markers must compare equal when read)."""
+    text = json.dumps(_finite(data) if strict else data, indent=2, default=_jsonable, allow_nan=not strict) + "\n"
     return _atomic_write(Path(path), lambda fh: fh.write(text.encode()))
 
 
@@ -50,6 +55,20 @@ def write_npz(path: str | os.PathLike[str], **arrays: Any) -> Path:
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Read a JSON file written by :func:`write_json`."""
     return json.loads(Path(path).read_text())
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        return _finite(value.tolist())
+    if isinstance(value, np.floating):
+        return _finite(float(value))
+    return value
 
 
 def _jsonable(value: Any) -> Any:

@@ -29,6 +29,8 @@ def views_of(path: str | os.PathLike[str]) -> tuple[dict[str, go.Figure], str]:
     if not p.exists():
         raise FileNotFoundError(f"no result {os.fspath(path)!r}")
     folder = p if p.is_dir() else p.parent
+    if p.suffix == ".npz" and folder.name == "runs" and (folder.parent / "settings.json").exists():
+        folder = folder.parent  # one learner of a learn or experiment folder
     if p.suffix == ".npz" and p.name.startswith("demo_"):
         from .paper import tasks
 

@@ -56,7 +56,7 @@ def check(args: argparse.Namespace) -> int:
     if args.json:
         from .._io import write_json
 
-        write_json(args.json, {"task_file": str(setup.path), "unlearned": rep.to_dict(), "settings": setup.settings})
+        write_json(args.json, {"task_file": str(setup.path), "unlearned": rep.to_dict(), "settings": setup.settings}, strict=True)
         print(f"  saved {args.json}")
     return 0
 
@@ -92,7 +92,7 @@ def learn(args: argparse.Namespace) -> int:
         if executor is not None:
             executor.close()
     b = s["best"]
-    print(f"{setup.task.name}: {s['solved']} of {s['learners']} learners solved it, median {s['median_trials']:.0f} trials")
+    print(f"{setup.task.name}: {s['solved']} of {s['learners']} learners solved it, median {s['median_trials']:g} trials")
     print(
         f"  best: learner {s['best_learner']}, {'solved' if s['success'] else 'NOT solved'} in {b['trials']} trials; ends "
         f"{b['final_distance_rad']:.4f} rad / {1000 * b['hand_distance_m']:.1f} mm from the goal, "

@@ -202,6 +202,29 @@ def method_config(method: str, data: dict[str, Any] | None = None) -> MethodConf
     return cls(**data)
 
 
+def check_method(method: str, config: Any, settings: MethodConfig | None = None) -> MethodConfig:
+    """``settings`` (default: the method's defaults) after checking that the
+    black-box ``method`` can run with the NAC settings ``config``: it
+    explores the means once a trial and has no gamma to learn.
+
+    Returns
+    -------
+    PIBBConfig, PoWERConfig or CMAESConfig
+    """
+    if method not in CONFIGS:
+        raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
+    settings = CONFIGS[method]() if settings is None else settings
+    if not isinstance(settings, CONFIGS[method]):
+        raise ValueError(f"settings of {method} must be a {CONFIGS[method].__name__}, got {type(settings).__name__}")
+    if config.exploration != "episode":
+        raise ValueError(
+            f"black-box methods explore the means (episode exploration); {method} with exploration = 'step' is undefined"
+        )
+    if config.learn_gamma:
+        raise ValueError(f"learn_gamma is the NAC's (a critic steps gamma's exponent); {method} cannot learn it")
+    return settings
+
+
 def exploration_factor(task: Task, config: Any) -> np.ndarray:
     """Lower Cholesky factors (K, s, s) of the NAC's episode exploration,
     ``sigma_scale^2 S_k + sigma_min^2 I``.
@@ -375,15 +398,7 @@ def search(
     -------
     LearningResult
     """
-    if method not in CONFIGS:
-        raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
-    settings = CONFIGS[method]() if settings is None else settings
-    if not isinstance(settings, CONFIGS[method]):
-        raise ValueError(f"settings of {method} must be a {CONFIGS[method].__name__}, got {type(settings).__name__}")
-    if config.exploration != "episode":
-        raise ValueError(
-            f"black-box methods explore the means (episode exploration); {method} with exploration = 'step' is undefined"
-        )
+    settings = check_method(method, config, settings)
     run = _Run(task, config, on_trials)
     factor = exploration_factor(task, config)
     if not run.done:

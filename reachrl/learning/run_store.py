@@ -4,6 +4,8 @@ experiments and ``reachrl learn`` resumable."""
 from __future__ import annotations
 
 import os
+import warnings
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +35,20 @@ class RunStore:
         return self.directory / f"{key}.npz"
 
     def has(self, key: str) -> bool:
-        return self.path(key).is_file()
+        """Whether ``key``'s result is stored whole. Results are written
+        atomically, so a file that does not read back was damaged after it
+        was written: it is named in a warning and its learner runs again."""
+        path = self.path(key)
+        if not path.is_file():
+            return False
+        try:
+            with np.load(path) as z:
+                for name in z.files:
+                    z[name]
+            return True
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            warnings.warn(f"{path} is not a whole result ({type(exc).__name__}: {exc}); its learner runs again", stacklevel=2)
+            return False
 
     def save(self, key: str, result: LearningResult) -> None:
         """Store every field of ``result`` (atomically)."""

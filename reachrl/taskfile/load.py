@@ -25,6 +25,8 @@ table and the key, and says what was expected.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 from dataclasses import dataclass, fields
@@ -183,13 +185,15 @@ def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
 
 def _configuration(t: Table, key: str, robot: Robot, demos: Demonstrations, mean: Float) -> Float:
     value = t.raw(key) if t.has(key) else "demonstrations"
-    if value == "demonstrations":
-        return mean
-    q = t.vector(key, robot.dof, what=f' (one angle per joint {robot.joint_names}) or "demonstrations"')
+    from_demos = value == "demonstrations"
+    q = mean if from_demos else t.vector(key, robot.dof, what=f' (one angle per joint {robot.joint_names}) or "demonstrations"')
     lim = robot.joint_limits
-    outside = [n for n, v, (lo, hi) in zip(robot.joint_names, q, lim) if not lo <= v <= hi]
+    outside = [
+        f"{n} = {v:.4g} not in [{lo:.4g}, {hi:.4g}]" for n, v, (lo, hi) in zip(robot.joint_names, q, lim) if not lo <= v <= hi
+    ]
     if outside:
-        raise t.error(key, f"joint(s) {outside} outside their URDF limits")
+        where = "the demonstrations' mean " + ("start" if key == "start" else "goal") if from_demos else "the value given"
+        raise t.error(key, f"{where} has joint(s) outside their URDF limits: {', '.join(outside)}")
     return q
 
 
@@ -247,10 +251,10 @@ def _method(t: Table) -> tuple[str, MethodConfig | None]:
     if method not in METHODS:
         raise t.error("method", f"expected one of {list(METHODS)}, got {method!r}")
     for other in METHODS:
-        if other != method and isinstance(t.data.get(other), dict):
+        if other != method and other in t.data:
             raise t.error(other, f"settings for {other!r}, but method = {method!r}")
     if method == "nac":
-        if isinstance(t.data.get("nac"), dict):
+        if "nac" in t.data:
             raise t.error("nac", "the NAC's settings are the keys of [learning] itself")
         return method, None
     table = t.raw(method) if t.has(method) else {}
@@ -290,6 +294,20 @@ def _jsonable(data: Any) -> Any:
     if isinstance(data, float) and not math.isfinite(data):
         return str(data)
     return data
+
+
+def _input_digests(task_file: Path, urdf: Path, demos: Path, robot: Robot) -> dict[str, str]:
+    """SHA-256 of every input's contents, which results are tied to: the
+    three files, and the collision geometry as the core tests it (each
+    primitive, and each mesh as its hull's vertices), which covers the mesh
+    files the URDF names."""
+    shapes = json.dumps(robot._core.collision_shapes()).encode()
+    return {
+        "task_file": hashlib.sha256(task_file.read_bytes()).hexdigest(),
+        "urdf": hashlib.sha256(urdf.read_bytes()).hexdigest(),
+        "demonstrations": hashlib.sha256(demos.read_bytes()).hexdigest(),
+        "collision_geometry": hashlib.sha256(shapes).hexdigest(),
+    }
 
 
 def load_task(path: str | os.PathLike[str]) -> TaskSetup:
@@ -367,6 +385,13 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
     learning = Table(file, "learning", data.get("learning", {}))
     method, method_settings = _method(learning)
     config, learners, threads, seed = _learning(learning)
+    if method != "nac":
+        from ..learning.policy_search import check_method
+
+        try:
+            check_method(method, config, method_settings)
+        except ValueError as exc:
+            raise learning.error("method", str(exc)) from None
 
     basis = model.modulation_basis(ds.times)
     task = Task(basis, start, goal, ds, robot, scene, reward=reward, name=name)
@@ -380,6 +405,7 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         "seed": seed,
     }
     settings["model"] = {**settings.get("model", {}), "n_components_fitted": model.n_components}
+    settings["inputs"] = _input_digests(file, Path(settings["robot"]["urdf"]), Path(settings["demonstrations"]["file"]), robot)
     if method_settings is not None:
         settings["learning"][method] = {f.name: getattr(method_settings, f.name) for f in fields(method_settings)}
     settings["learning"]["method"] = method

@@ -137,6 +137,42 @@ def _version() -> str:
         return "unknown"
 
 
+#: What ``learn_task`` writes in its folder (with ``runs/``).
+OUTPUTS = ("settings.json", "summary.json", "trajectory.csv", "model.npz", "learners.npz")
+FIGURES = ("paths.png", "paths.pdf", "joints.png", "joints.pdf")
+
+
+def _check_outputs(setup: TaskSetup, out: Path, figures: bool) -> None:
+    """Refuse to write over an input of the task, or over files of a folder
+    that ``reachrl learn`` did not write (it has no settings.json)."""
+    names = OUTPUTS + (FIGURES if figures else ())
+    inputs = {Path(p).resolve() for p in (setup.path, setup.settings["robot"]["urdf"], setup.settings["demonstrations"]["file"])}
+    for name in names:
+        target = (out / name).resolve()
+        if target in inputs:
+            raise ValueError(f"--out {out} would write {name} over an input of the task ({target}); choose another folder")
+    if not (out / "settings.json").exists():
+        foreign = [n for n in names if (out / n).exists()] + (["runs/"] if (out / "runs").exists() else [])
+        if foreign:
+            raise ValueError(
+                f"{out} already holds {foreign} but no settings.json: not results of reachrl learn, so nothing there is "
+                "replaced; choose another --out"
+            )
+
+
+def _difference(theirs: Any, mine: dict[str, Any]) -> str:
+    """What differs between the stored settings and these, in words."""
+    if not isinstance(theirs, dict) or not isinstance(theirs.get("settings"), dict):
+        return "another kind (its settings.json is not one reachrl learn wrote)"
+    old, new = theirs["settings"].get("inputs", {}), mine["settings"].get("inputs", {})
+    if not old:
+        return "an earlier version, which did not record its inputs' contents"
+    changed = [k for k in new if old.get(k) != new[k]]
+    if changed:
+        return f"other inputs: the contents of {', '.join(changed)} changed since they were learned"
+    return "other settings; resume with the same ones"
+
+
 def learn_task(
     setup: TaskSetup,
     out: str | os.PathLike[str],
@@ -159,8 +195,11 @@ def learn_task(
     out = Path(out)
     marker = out / "settings.json"
     mine = {"task_file": str(setup.path), "settings": setup.settings}
-    if marker.exists() and read_json(marker) != mine:
-        raise ValueError(f"{out} holds results of other settings ({marker}); resume with the same ones or choose another --out")
+    _check_outputs(setup, out, figures)
+    if marker.exists():
+        theirs = read_json(marker)
+        if theirs != mine:
+            raise ValueError(f"{out} holds results of {_difference(theirs, mine)} ({marker}); choose another --out")
     store = RunStore(out / "runs", (marker, mine))
     keys = [f"learner_{i:04d}" for i in range(setup.learners)]
     pending = [i for i, k in enumerate(keys) if not store.has(k)]
@@ -251,5 +290,5 @@ def learn_task(
             setup.task, setup.demonstrations, unlearned, chosen.ds_trajectory, joint_names=names, path=out / "joints"
         )
         drawing.close_all()
-    write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary, strict=True)
     return summary

@@ -347,8 +347,18 @@ def page(views: Mapping[str, go.Figure], title: str = "reachrl view") -> str:
     if len(views) > 1:
         options = "".join(f'<option value="{escape(k)}">{escape(k)}</option>' for k in views)
         picker = f'<label>view: <select id="pick">{options}</select></label>'
-    views_json = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    views_json = _script_json(json.dumps(data, separators=(",", ":")))
     return _PAGE.format(title=escape(title), plotly_js=get_plotlyjs(), picker=picker, views=views_json)
+
+
+def _script_json(text: str) -> str:
+    """JSON text safe inside a ``<script>`` element: ``<``, ``>`` and ``&``
+    (which start ``</script>``, ``<!--`` and entities) and the two line
+    separators JavaScript does not allow in strings are written as escapes,
+    which only occur inside JSON strings, so the data read back is the same."""
+    for ch in "<>&\u2028\u2029":
+        text = text.replace(ch, f"\\u{ord(ch):04x}")
+    return text
 
 
 def save_view(views: go.Figure | Mapping[str, go.Figure], path: str | os.PathLike[str], title: str = "reachrl view") -> Path:

@@ -105,6 +105,17 @@ impl DsParams {
                 self.duration, self.dt
             )));
         }
+        // Checked before `n_samples` casts it (a saturating cast would wrap);
+        // duration and dt are positive and finite, so `steps` is not NaN.
+        let steps = (self.duration / self.dt).round();
+        if steps >= MAX_SAMPLES as f64 {
+            return Err(invalid(format!(
+                "duration / dt = {:?} s / {:?} s makes {steps:e} steps; a rollout has at most {} samples",
+                self.duration,
+                self.dt,
+                MAX_SAMPLES
+            )));
+        }
         Ok(())
     }
 
@@ -114,6 +125,11 @@ impl DsParams {
         (self.duration / self.dt).round() as usize + 1
     }
 }
+
+/// The most samples a rollout (and a modulation table) may have: 1 000 000,
+/// over five hours at the paper's 20 ms step. Tables of `N` rows of joint
+/// speeds, covariances and responsibilities are allocated per sample.
+pub const MAX_SAMPLES: usize = 1_000_000;
 
 /// One rollout's inputs: from rest at `start` toward `goal`, executing the
 /// modulation `modulation` (`N` rows of `s` speeds, row-major) in `mode`.
@@ -553,8 +569,26 @@ mod tests {
                 beta: f64::NAN,
                 ..DsParams::default()
             },
+            // 2e300 steps: the sample count would wrap to 0 in a cast
+            DsParams {
+                dt: 1e-300,
+                ..DsParams::default()
+            },
+            DsParams {
+                dt: 1e-7,
+                ..DsParams::default()
+            },
+            DsParams {
+                duration: 1e6,
+                ..DsParams::default()
+            },
         ] {
             assert!(DynamicalSystem::new(bad, JointLimits::unlimited(2), Contact::Slide).is_err());
         }
+        let longest = DsParams {
+            duration: (MAX_SAMPLES - 1) as f64 * DsParams::default().dt,
+            ..DsParams::default()
+        };
+        assert!(DynamicalSystem::new(longest, JointLimits::unlimited(2), Contact::Slide).is_ok());
     }
 }

@@ -3,11 +3,19 @@
 //! COLLADA). The collision tests use the mesh's convex hull, as pybullet does
 //! for moving links.
 
+use std::cell::Cell;
+use std::panic::{self, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::Once;
 
 use nalgebra::Point3;
 
 use crate::error::Error;
+
+/// The largest mesh file read, bytes: far above any robot's collision mesh
+/// (pybullet_data's and example-robot-data's are below 10 MiB), and a bound
+/// on what a file can make the loader allocate.
+pub const MAX_MESH_BYTES: u64 = 256 << 20;
 
 /// The file a URDF mesh name points to: `package://NAME/rest` is `rest`
 /// under a folder `NAME` inside one of `package_dirs` (or `package_dirs`
@@ -53,6 +61,11 @@ pub(crate) fn resolve(
     let path = relative_to_base(filename.strip_prefix("file://").unwrap_or(filename));
     if path.is_file() {
         Ok(path)
+    } else if path.exists() {
+        Err(Error::Urdf(format!(
+            "mesh {} (from {filename:?}) is not a regular file",
+            path.display()
+        )))
     } else {
         Err(Error::Urdf(format!(
             "mesh file {} (from {filename:?}) does not exist",
@@ -62,12 +75,37 @@ pub(crate) fn resolve(
 }
 
 /// The vertices of the mesh file at `path`, scaled by `scale`, in the mesh's
-/// frame. An unreadable, unknown or empty file is an error naming it.
+/// frame. An unreadable, unknown, malformed or empty file is an error naming
+/// it; no file can make the loader panic through to the caller or allocate
+/// beyond what its size bounds.
 pub(crate) fn vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<Point3<f64>>, Error> {
-    let scene = mesh_loader::Loader::default()
-        .merge_meshes(true)
-        .load(path)
-        .map_err(|e| Error::Urdf(format!("cannot read mesh {}: {e}", path.display())))?;
+    let bytes = read_bounded(path)?;
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("dae"))
+    {
+        check_collada_counts(&bytes, path)?;
+    }
+    let loaded = quietly(|| {
+        mesh_loader::Loader::default()
+            .merge_meshes(true)
+            .load_from_slice(&bytes, path)
+    });
+    let scene = match loaded {
+        Ok(Ok(scene)) => scene,
+        Ok(Err(e)) => {
+            return Err(Error::Urdf(format!(
+                "cannot read mesh {}: {e}",
+                path.display()
+            )))
+        }
+        Err(why) => {
+            return Err(Error::Urdf(format!(
+                "cannot read mesh {}: the file is malformed ({why})",
+                path.display()
+            )))
+        }
+    };
     let points: Vec<Point3<f64>> = scene
         .meshes
         .iter()
@@ -94,4 +132,218 @@ pub(crate) fn vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<Point3<f64>>,
         )));
     }
     Ok(points)
+}
+
+/// The bytes of a regular file of at most [`MAX_MESH_BYTES`].
+fn read_bounded(path: &Path) -> Result<Vec<u8>, Error> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| Error::Urdf(format!("cannot read mesh {}: {e}", path.display())))?;
+    if !meta.is_file() {
+        return Err(Error::Urdf(format!(
+            "mesh {} is not a regular file",
+            path.display()
+        )));
+    }
+    if meta.len() > MAX_MESH_BYTES {
+        return Err(Error::Urdf(format!(
+            "mesh {} has {} bytes; at most {MAX_MESH_BYTES} are read",
+            path.display(),
+            meta.len()
+        )));
+    }
+    std::fs::read(path)
+        .map_err(|e| Error::Urdf(format!("cannot read mesh {}: {e}", path.display())))
+}
+
+/// Every `count` a COLLADA document declares is a number of items written
+/// out in the same document (triangles, floats, indices), each taking at
+/// least one byte of it; a larger count is refused before the loader sizes
+/// a buffer by it. A `stride` must be a positive number no larger than the
+/// file either.
+fn check_collada_counts(bytes: &[u8], path: &Path) -> Result<(), Error> {
+    let limit = bytes.len() as u64;
+    for (name, min) in [("count", 0u64), ("stride", 1)] {
+        for value in attribute_values(bytes, name) {
+            let n = std::str::from_utf8(value)
+                .ok()
+                .and_then(|v| v.trim().parse::<u64>().ok());
+            match n {
+                Some(n) if n >= min && n <= limit => {}
+                _ => {
+                    return Err(Error::Urdf(format!(
+                        "cannot read mesh {}: {name}=\"{}\" is not a whole number from {min} to the file's {limit} bytes",
+                        path.display(),
+                        String::from_utf8_lossy(value)
+                    )))
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The values of every attribute `name` in an XML text, either quote.
+fn attribute_values<'a>(bytes: &'a [u8], name: &'a str) -> impl Iterator<Item = &'a [u8]> + 'a {
+    let key = name.as_bytes();
+    let mut at = 0;
+    std::iter::from_fn(move || {
+        while at + key.len() < bytes.len() {
+            let i = at;
+            at += 1;
+            let before_ok = i == 0 || bytes[i - 1].is_ascii_whitespace();
+            if !before_ok || &bytes[i..i + key.len()] != key {
+                continue;
+            }
+            let mut j = i + key.len();
+            while j < bytes.len() && bytes[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            if bytes.get(j) != Some(&b'=') {
+                continue;
+            }
+            j += 1;
+            while j < bytes.len() && bytes[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            let quote = match bytes.get(j) {
+                Some(&q) if q == b'"' || q == b'\'' => q,
+                _ => continue,
+            };
+            let start = j + 1;
+            let end = bytes[start..].iter().position(|&b| b == quote)? + start;
+            at = end + 1;
+            return Some(&bytes[start..end]);
+        }
+        None
+    })
+}
+
+thread_local! {
+    /// Set while this thread runs the mesh loader: its panics are caught and
+    /// reported as errors, so the panic hook stays silent for them.
+    static IN_LOADER: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic inside it into `Err(message)`. The panic hook
+/// is wrapped once so that it says nothing for panics caught here and
+/// forwards every other panic to the hook that was installed before.
+fn quietly<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let previous = panic::take_hook();
+        panic::set_hook(Box::new(move |info| {
+            if !IN_LOADER.with(Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    IN_LOADER.with(|c| c.set(true));
+    let out = panic::catch_unwind(AssertUnwindSafe(f));
+    IN_LOADER.with(|c| c.set(false));
+    out.map_err(|payload| {
+        payload
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_string()))
+            .unwrap_or_else(|| "the mesh loader failed".to_string())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tetrahedron in COLLADA, with `triangles` and the position accessor
+    /// written as given.
+    fn collada(triangles: &str, accessor: &str, indices: &str) -> String {
+        format!(
+            r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_geometries>
+    <geometry id="g" name="g">
+      <mesh>
+        <source id="pos">
+          <float_array id="pos-array" count="12">0 0 0 1 0 0 0 1 0 0 0 1</float_array>
+          <technique_common>
+            <accessor source="#pos-array" {accessor}>
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+        <triangles {triangles}><input semantic="VERTEX" source="#v" offset="0"/><p>{indices}</p></triangles>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+"##
+        )
+    }
+
+    fn load(text: &str) -> Result<Vec<Point3<f64>>, Error> {
+        let dir = std::env::temp_dir().join(format!("reachrl-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!(
+            "{:x}.dae",
+            text.len() * 31 + text.bytes().map(usize::from).sum::<usize>()
+        ));
+        std::fs::write(&path, text).unwrap();
+        let out = vertices(&path, [1.0; 3]);
+        std::fs::remove_file(&path).unwrap();
+        out
+    }
+
+    const GOOD: (&str, &str, &str) = (
+        r#"count="4""#,
+        r#"count="4" stride="3""#,
+        "0 1 2 0 1 3 0 2 3 1 2 3",
+    );
+
+    #[test]
+    fn a_well_formed_collada_file_loads() {
+        let points = load(&collada(GOOD.0, GOOD.1, GOOD.2)).unwrap();
+        assert!(points.len() >= 4);
+    }
+
+    #[test]
+    fn malformed_collada_files_are_errors_not_panics_or_aborts() {
+        for (triangles, accessor, indices, says) in [
+            // an index past the 4 vertices: an index out of bounds inside the loader
+            (GOOD.0, GOOD.1, "0 1 2 0 1 99 0 2 3 1 2 3", "malformed"),
+            // 4e9 triangles declared in a small file: a 48 GB allocation
+            (
+                r#"count='4000000000'"#,
+                GOOD.1,
+                GOOD.2,
+                "count=\"4000000000\"",
+            ),
+            // an accessor over more floats than its array has: an assertion in the loader
+            (GOOD.0, r#"count="400" stride="3""#, GOOD.2, "malformed"),
+            (GOOD.0, r#"count="4" stride="0""#, GOOD.2, "stride=\"0\""),
+            (GOOD.0, r#"count="-4" stride="3""#, GOOD.2, "count=\"-4\""),
+        ] {
+            let err = load(&collada(triangles, accessor, indices))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(says) && err.contains(".dae"), "{err}");
+        }
+    }
+
+    #[test]
+    fn folders_and_devices_are_not_read_as_meshes() {
+        let err = vertices(&std::env::temp_dir(), [1.0; 3])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("is not a regular file"), "{err}");
+        if Path::new("/dev/zero").exists() {
+            let err = vertices(Path::new("/dev/zero"), [1.0; 3])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("is not a regular file"), "{err}");
+        }
+    }
 }

@@ -110,6 +110,7 @@ impl<'a> Learner<'a> {
             CriticKind::PerComponent => (0..k).map(|j| (j, 1)).collect(),
             CriticKind::Joint => vec![(0, k)],
         };
+        check_memory(&groups, s, cfg.h)?;
         let critics = groups
             .into_iter()
             .map(|(first, count)| {
@@ -583,4 +584,29 @@ pub fn learn(
     cancel: &AtomicBool,
 ) -> Result<LearningResult, Error> {
     Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel))
+}
+
+/// The most memory one learner's critics may take, bytes: their statistics
+/// (`p^2` for `A`) and their window of `h` gradients (`h (p - 1)`) grow with
+/// the settings, so a window or a component count far beyond any run is
+/// refused here rather than aborting the process when it is allocated.
+pub const MAX_LEARNER_BYTES: u128 = 1 << 30;
+
+fn check_memory(groups: &[(usize, usize)], s: usize, h: usize) -> Result<(), Error> {
+    let floats: u128 = groups
+        .iter()
+        .map(|&(_, count)| {
+            let p = 1 + count as u128 * s as u128;
+            p * p + h as u128 * (p - 1) + p * 4
+        })
+        .sum();
+    let bytes = floats * 8;
+    if bytes > MAX_LEARNER_BYTES {
+        return Err(invalid(format!(
+            "the critics of h = {h} over {} component group(s) of {s} joints would take {bytes} bytes; \
+             at most {MAX_LEARNER_BYTES} (1 GiB) a learner",
+            groups.len()
+        )));
+    }
+    Ok(())
 }

@@ -4,7 +4,7 @@ use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
 use super::robot::{PyRobot, PyScene};
@@ -148,8 +148,8 @@ impl PyDynamicalSystem {
             modulations: &modulations,
             mode: choice(mode)?,
         };
-        let mut positions = vec![0.0; m * n * s];
-        let mut blocked = vec![false; m * (n - 1)];
+        let mut positions = filled(m.checked_mul(n * s), 0.0, "positions")?;
+        let mut blocked = filled(m.checked_mul(n - 1), false, "blocked steps")?;
         let ds = &self.inner;
         let check = checker(ds, robot, scene)?;
         py.detach(|| match check {
@@ -162,6 +162,18 @@ impl PyDynamicalSystem {
             PyArray1::from_vec(py, blocked).reshape([m, n - 1])?,
         ))
     }
+}
+
+/// `len` copies of `value`, or a MemoryError (not an abort) when the
+/// count overflows or the allocation fails.
+fn filled<T: Clone>(len: Option<usize>, value: T, what: &str) -> PyResult<Vec<T>> {
+    let too_big =
+        || PyMemoryError::new_err(format!("the rollouts' {what} would not fit in memory"));
+    let len = len.ok_or_else(too_big)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| too_big())?;
+    v.resize(len, value);
+    Ok(v)
 }
 
 /// Weight of the modulation at time t (eq 11, or the family member of exponent `power`).
