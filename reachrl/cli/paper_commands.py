@@ -152,8 +152,7 @@ def experiment(args: argparse.Namespace) -> int:
 def describe(name: str, s: dict) -> str:
     def line(label: str, st: dict) -> str:
         return (
-            f"  {label}: {st['solved']}/{st['runs']} solved, median {st['median_trials']:g}, "
-            f"mean {st['mean_trials']:.0f} trials"
+            f"  {label}: {st['solved']}/{st['runs']} solved, median {st['median_trials']:g}, mean {st['mean_trials']:.0f} trials"
         )
 
     if name == "all":
