@@ -128,3 +128,70 @@ def test_without_dask_the_option_says_how_to_install_it(monkeypatch, capsys, blo
         connect("local:2")
     assert main(["experiment", "fig7", "--quick", "--dask", "local:2", "--out", "/nonexistent/x"]) == 2
     assert "pip install 'reachrl[dask]'" in capsys.readouterr().err
+
+
+@pytest.fixture()
+def tcp_cluster(tmp_path):
+    """A scheduler and one worker as separate processes on loopback, as a
+    real cluster runs (not a LocalCluster inside this process)."""
+    import subprocess
+    import sys
+
+    file = tmp_path / "scheduler.json"
+    common = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+         "--scheduler-file", str(file)],
+        **common,
+    )  # fmt: skip
+    worker = None
+    try:
+        for _ in range(200):
+            if file.exists() and file.stat().st_size:
+                break
+            time.sleep(0.1)
+        worker = subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(file), "--nthreads", "1",
+             "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"],
+            **common,
+        )  # fmt: skip
+        client = distributed.Client(scheduler_file=str(file), timeout=30)
+        client.wait_for_workers(1, timeout=60)
+        yield client, worker
+        client.close()
+    finally:
+        for p in (worker, scheduler):
+            if p is not None:
+                p.terminate()
+                p.wait(timeout=30)
+
+
+def test_ctrl_c_stops_the_running_chunks_of_a_tcp_cluster(tcp_cluster, blocked_reach):
+    """After Ctrl-C the worker's running chunk stops (its process goes idle)
+    and the next sweep on the same cluster runs at once."""
+    import _thread
+    import threading
+
+    import psutil
+
+    client, worker = tcp_cluster
+    # a success test no learner passes: each runs its two million trials (minutes)
+    endless = NACConfig(mode="rl", max_trials=2_000_000, success_distance=1e-12)
+    timer = threading.Timer(3.0, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            learn_many(blocked_reach, endless, runs=2, seed=0, executor=client, threads=1, progress=False)
+    finally:
+        timer.cancel()
+    proc = psutil.Process(worker.pid)
+    busy = []
+    for _ in range(20):  # up to 10 s for the chunk to see the flag
+        before = sum(proc.cpu_times()[:2])
+        time.sleep(0.5)
+        busy.append(sum(proc.cpu_times()[:2]) - before)
+        if busy[-1] < 0.1:
+            break
+    assert busy[-1] < 0.1, f"the worker still computes after Ctrl-C (CPU seconds per half second: {busy})"
+    again = learn_many(blocked_reach, CFG, runs=1, seed=0, executor=client, threads=1, progress=False)
+    same(again[0], learn(blocked_reach, CFG, seed=0, learner=0))

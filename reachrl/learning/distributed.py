@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import uuid
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -109,15 +110,25 @@ def run_chunk(
     seeds: Sequence[int],
     learners: Sequence[int],
     threads: int | None,
+    cancel: str | None = None,
 ) -> list[tuple[int, LearningResult]]:
     """One chunk, on a worker: the learners ``indices`` of a sweep, run by a
-    local NAC batch.
+    local NAC batch, which stops when the sweep's Dask ``Event`` named
+    ``cancel`` is set (Dask cancels the futures of an interrupted sweep, but
+    not a chunk that is already running). A stopped chunk returns the
+    learners it finished.
 
     Returns
     -------
     list of (index, LearningResult)
     """
-    results = nac.run_many(tasks, configs, seeds, learners, threads)
+    should_stop = None
+    if cancel is not None:
+        should_stop = _distributed().Event(cancel).is_set
+    try:
+        results = nac.run_many(tasks, configs, seeds, learners, threads, should_stop=should_stop)
+    except Interrupted as stopped:
+        return [(i, r) for i, r in zip(indices, stopped.results, strict=True) if r is not None]
     return list(zip(indices, results, strict=True))
 
 
@@ -152,6 +163,8 @@ def run(
     n = len(tasks)
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     threads = threads_for(client) if threads is None else threads
+    cancel = f"reachrl-cancel-{uuid.uuid4().hex}"
+    stop = distributed.Event(cancel, client=client)
     futures = []
     for r in chunks(n, workers, chunk_size):
         idx = list(r)
@@ -164,6 +177,7 @@ def run(
                 [seeds[i] for i in idx],
                 [learners[i] for i in idx],
                 threads,
+                cancel,
                 pure=False,
             )
         )
@@ -183,10 +197,12 @@ def run(
                 bar.n = sum(r is not None for r in results)
                 bar.refresh()
     except KeyboardInterrupt:
+        stop.set()  # the running chunks stop too, not only the queued ones
         client.cancel(futures)
         raise Interrupted(results) from None
     except BaseException:
-        client.cancel(futures)  # e.g. on_result failed: stop the rest, then report it
+        stop.set()  # e.g. on_result failed: stop the rest, then report it
+        client.cancel(futures)
         raise
     finally:
         if bar is not None:

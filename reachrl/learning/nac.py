@@ -36,10 +36,13 @@ def run_many(
     progress: bool = False,
     description: str = "learners",
     on_result: Callable[[int, LearningResult], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> list[LearningResult]:
     """NAC learners ``i`` of ``(tasks[i], configs[i], seeds[i], learners[i])``
     in parallel on ``threads`` threads (None: all cores); results in input
-    order, ``on_result(i, result)`` as each finishes.
+    order, ``on_result(i, result)`` as each finishes. ``should_stop``, asked
+    about every quarter second, cancels the batch when it answers True (a
+    Dask worker's chunk asks its sweep's cancel flag).
 
     Returns
     -------
@@ -74,6 +77,7 @@ def run_many(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=n, desc=description, unit="learner", leave=False)
+    polls = 0
     try:
         while not batch.wait(0.1):
             collect(batch.take_finished())
@@ -81,6 +85,9 @@ def run_many(
                 bar.n = batch.learners_done
                 bar.set_postfix(trials=batch.trials_done, refresh=False)
                 bar.refresh()
+            polls += 1
+            if should_stop is not None and polls % 3 == 0 and should_stop():
+                raise KeyboardInterrupt
         collect(batch.join())
     except KeyboardInterrupt:
         batch.cancel()
