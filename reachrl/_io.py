@@ -7,12 +7,61 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import tempfile
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
+
+
+def _umask_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_CREATE_MODE = _umask_mode()
+
+
+def read_bounded(path: str | os.PathLike[str], what: str, limit: int) -> bytes:
+    """The bytes of the regular file ``path`` (a ``what``), refusing devices,
+    folders and files over ``limit`` bytes before reading.
+
+    Raises
+    ------
+    FileNotFoundError
+        When there is no such file.
+    ValueError
+        For anything that is not a regular file of at most ``limit`` bytes.
+    """
+    p = Path(path)
+    try:
+        info = p.stat()
+    except OSError as exc:
+        raise FileNotFoundError(f"cannot read {what} {os.fspath(path)!r}: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"{what} {os.fspath(path)!r} is not a regular file")
+    if info.st_size > limit:
+        raise ValueError(f"{what} {os.fspath(path)!r} has {info.st_size} bytes; at most {limit} are read")
+    return p.read_bytes()
+
+
+def read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
+    """Every array of an ``.npz`` file (never pickled objects), or a
+    ValueError naming the file when it is not a whole ``.npz``."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no {what} {os.fspath(path)!r}")
+    try:
+        if not zipfile.is_zipfile(p):
+            raise ValueError("not an .npz (zip) file")
+        with np.load(p, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{os.fspath(path)}: not a readable {what} ({exc})") from None
 
 
 def _atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
@@ -24,6 +73,7 @@ def _atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _CREATE_MODE)  # mkstemp makes 0600; give what open() would under the umask
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ._io import read_json
 from .learning.result import LearningResult
@@ -15,6 +15,8 @@ from .views.html import FRAMES_PER_VIEW, result_view
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
+
+    from .paper.catalogue import TaskName
 
 
 def views_of(path: str | os.PathLike[str]) -> tuple[dict[str, go.Figure], str]:
@@ -32,24 +34,24 @@ def views_of(path: str | os.PathLike[str]) -> tuple[dict[str, go.Figure], str]:
     if p.suffix == ".npz" and folder.name == "runs" and (folder.parent / "settings.json").exists():
         folder = folder.parent  # one learner of a learn or experiment folder
     if p.suffix == ".npz" and p.name.startswith("demo_"):
-        from .paper import tasks
-
-        name = p.stem.removeprefix("demo_")
-        task = tasks.box_task() if name == "box" else tasks.chess_task(start=tasks.chess_starts()[-1])
-        r = LearningResult.load(p)
-        return {f"demo {name}": result_view(task, r, f"demo {name}: {r.trials} trials")}, f"reachrl demo {name}"
-    if (folder / "settings.json").exists() and "task_file" in read_json(folder / "settings.json"):
+        return _demo_view(p)
+    marker = _json_object(folder / "settings.json") if (folder / "settings.json").exists() else None
+    if marker is not None and "task_file" in marker:
         from .taskfile.load import load_task
 
-        setup = load_task(read_json(folder / "settings.json")["task_file"])
+        if not isinstance(marker["task_file"], str):
+            raise ValueError(f"{folder / 'settings.json'}: task_file must be the task file's path, got {marker['task_file']!r}")
+        setup = load_task(marker["task_file"])
         if p.suffix == ".npz":
             r = LearningResult.load(p)
             return {p.stem: result_view(setup.task, r, f"{setup.task.name}, {p.stem}: {r.trials} trials")}, setup.task.name
-        best = int(read_json(folder / "summary.json")["best_learner"])
+        best = _json_object(folder / "summary.json").get("best_learner")
+        if isinstance(best, bool) or not isinstance(best, int) or not 0 <= best < setup.learners:
+            raise ValueError(f"{folder / 'summary.json'}: best_learner must be a learner index, got {best!r}")
         r = LearningResult.load(folder / "runs" / f"learner_{best:04d}.npz")
         label = f"{setup.task.name}, best learner ({best}): {r.trials} trials"
         return {label: result_view(setup.task, r, label)}, setup.task.name
-    if (folder / "settings.json").exists():
+    if marker is not None:
         from .paper.experiments.registry import scenarios, stored_settings
 
         name, settings = stored_settings(folder)
@@ -65,3 +67,34 @@ def views_of(path: str | os.PathLike[str]) -> tuple[dict[str, go.Figure], str]:
     raise ValueError(
         f"{os.fspath(path)} is not a result of reachrl demo (demo_*.npz), learn or experiment (a folder with settings.json)"
     )
+
+
+def _json_object(path: Path) -> dict[str, Any]:
+    """A JSON file that must hold an object (what reachrl writes)."""
+    try:
+        data = read_json(path)
+    except ValueError as exc:
+        raise ValueError(f"{path}: not JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
+def _demo_view(p: Path) -> tuple[dict[str, go.Figure], str]:
+    """A demo's result on the task it ran: the config file it was given, if
+    any, is in the demo's JSON beside it."""
+    from .paper import tasks
+    from .paper.config import default_config, load_config
+
+    stem = p.stem.removeprefix("demo_")
+    if stem not in ("box", "chess"):
+        raise ValueError(f"{p}: not a demo result (demo_box.npz or demo_chess.npz)")
+    name: TaskName = "box" if stem == "box" else "chess"
+    summary = p.with_suffix(".json")
+    config_file = _json_object(summary).get("config_file") if summary.exists() else None
+    if config_file is not None and not isinstance(config_file, str):
+        raise ValueError(f"{summary}: config_file must be a path, got {config_file!r}")
+    cfg = default_config(name) if config_file is None else load_config(config_file, task=name)
+    task = tasks.box_task(config=cfg) if name == "box" else tasks.chess_task(start=tasks.chess_starts()[-1], config=cfg)
+    r = LearningResult.load(p)
+    return {f"demo {name}": result_view(task, r, f"demo {name}: {r.trials} trials")}, f"reachrl demo {name}"

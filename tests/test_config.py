@@ -72,5 +72,5 @@ def test_a_switch_is_a_toml_boolean(tmp_path):
     path.write_text("[nac]\nlearn_gamma = true\nds_weight = 1.0\n")
     assert load_config(path).nac.learn_gamma is True
     path.write_text("[nac]\nh = true\n")
-    with pytest.raises(ConfigError, match="h must be a number or a string, not a boolean"):
+    with pytest.raises(ConfigError, match="h must be an integer, got True"):
         load_config(path)

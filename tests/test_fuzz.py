@@ -355,3 +355,76 @@ def test_task_file_mutants_load_or_are_refused_with_a_task_file_error(tmp_path_f
         assert str(path) in str(exc)
         return
     assert setup.task.ds.dof == 7 and np.isfinite(setup.task.start).all() and setup.learners >= 1
+
+
+@pytest.fixture(scope="module")
+def stored_result(blocked_reach):
+    return reachrl.learn(blocked_reach, reachrl.NACConfig(max_trials=50)).to_arrays()
+
+
+def _tampered(value: np.ndarray, how: str) -> np.ndarray | None:
+    """One way a hand edit or a truncated copy spoils an array (None: drop it)."""
+    a = np.asarray(value)
+    return {
+        "drop": None,
+        "2-d": np.atleast_2d(a).repeat(2, axis=0),
+        "shorter": a.reshape(-1)[:-1] if a.size else a.reshape(-1),
+        "text": np.array(["x"] * max(a.size, 1)),
+        "scalar nan": np.array(np.nan),
+        "empty": np.zeros((0,)),
+        "null": np.array(None, dtype=object),
+    }[how]
+
+
+@FAST
+@given(
+    keys=st.lists(st.integers(0, 10_000), min_size=1, max_size=3),
+    hows=st.lists(st.sampled_from(["drop", "2-d", "shorter", "text", "scalar nan", "empty", "null"]), min_size=3, max_size=3),
+)
+def test_tampered_result_files_load_or_are_refused(tmp_path_factory, stored_result, keys, hows):
+    """A result .npz whose arrays were dropped, reshaped, shortened or
+    retyped reads back or is a ValueError naming the file; never a traceback
+    of another kind (object arrays are never unpickled)."""
+    arrays = dict(stored_result)
+    names = sorted(arrays)
+    for k, how in zip(keys, hows):
+        name = names[k % len(names)]
+        if name not in arrays:
+            continue
+        spoiled = _tampered(arrays[name], how)
+        if spoiled is None:
+            arrays.pop(name, None)
+        else:
+            arrays[name] = spoiled
+    path = tmp_path_factory.mktemp("npz") / "learner_0000.npz"
+    np.savez(path, **arrays)
+    try:
+        reachrl.LearningResult.load(path)
+    except ValueError as exc:
+        assert str(path) in str(exc)
+
+
+@FAST
+@given(
+    value=st.recursive(
+        st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
+        lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
+        max_leaves=8,
+    ),
+    key=st.sampled_from(["experiment", "seed", "quick", "runs", "config", None]),
+)
+def test_tampered_experiment_settings_are_read_or_refused(tmp_path_factory, value, key):
+    """An experiment's settings.json with any JSON in place of a field (or
+    of the whole file) is read back or refused with a ValueError."""
+    import json
+
+    from reachrl.paper.experiments.registry import stored_settings
+
+    marker = {"experiment": "fig7", "seed": 0, "quick": True, "runs": 1, "config": {"task": "box"}}
+    data = value if key is None else {**marker, key: value}
+    out = tmp_path_factory.mktemp("exp")
+    (out / "settings.json").write_text(json.dumps(data))
+    try:
+        stored_settings(out)
+    except ValueError:
+        pass

@@ -293,3 +293,97 @@ def test_learn_prints_the_median_it_stores(tmp_path, capsys):
     assert main(learn_args(task, out)) == 0
     median = json.loads((out / "summary.json").read_text())["median_trials"]
     assert f"median {median:g} trials" in capsys.readouterr().out
+
+
+def test_shapes_far_beyond_any_workspace_are_refused():
+    from reachrl import Box
+
+    with pytest.raises(ValueError, match="within 1e\\+06 m of the origin"):
+        Box((1.3e154, 0.0, 0.0), (0.1, 0.1, 0.1))
+    with pytest.raises(ValueError, match="at most 1e\\+06 m"):
+        Box((0.0, 0.0, 0.0), (1e200, 0.1, 0.1))
+
+
+@pytest.mark.parametrize("address", ["tls://127.0.0.1:1", "ucx://127.0.0.1:1"])
+def test_a_dask_address_reachrl_cannot_use_is_a_clean_error(address, capsys, tmp_path):
+    pytest.importorskip("distributed")
+    assert main(learn_args(copy_example(tmp_path), tmp_path / "out") + ["--dask", address]) == 2
+    assert address in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("n_components = 5", 'n_components = "bic"\nbic_range = [1, 60]', r"\[model\] bic_range: expected two integers"),
+        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e-9', r"\[task\] duration .*at least one time step"),
+        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e6', r"\[task\] duration .*at most 1000000 samples"),
+    ],
+)
+def test_unbounded_or_misattributed_settings_name_their_key(tmp_path, old, new, message):
+    task = copy_example(tmp_path)
+    text = task.read_text()
+    assert old in text
+    task.write_text(text.replace(old, new, 1))
+    with pytest.raises(TaskFileError, match=message):
+        load_task(task)
+
+
+def test_files_that_are_not_what_they_claim_are_named(tmp_path):
+    from reachrl import Demonstrations, LearningResult
+
+    (tmp_path / "x.npz").write_text("not a zip")
+    for load in (LearningResult.load, Demonstrations.load):
+        with pytest.raises(ValueError, match=r"x\.npz: not a readable .*not an \.npz \(zip\) file"):
+            load(tmp_path / "x.npz")
+    task = copy_example(tmp_path)
+    task.write_bytes(b'[robot]\nurdf = "\xff\xfe"\n')
+    with pytest.raises(TaskFileError, match=r"task\.toml: not UTF-8 text"):
+        load_task(task)
+    task.write_text("a" + ".b" * 20_000 + " = 1\n")
+    with pytest.raises(TaskFileError, match="20001 dotted parts"):
+        load_task(task)
+    task.write_text("a = " + "[" * 50_000 + "]" * 50_000 + "\n")
+    with pytest.raises(TaskFileError, match="nested too deeply"):
+        load_task(task)
+    if Path("/dev/zero").exists():
+        with pytest.raises(URDFError, match="is not a regular file"):
+            Robot.from_urdf("/dev/zero")
+
+
+def test_written_files_follow_the_umask(tmp_path):
+    import os
+
+    from reachrl._io import write_json
+
+    old = os.umask(0o022)
+    try:
+        from reachrl import _io
+
+        path = write_json(tmp_path / "s.json", {})
+        assert (path.stat().st_mode & 0o777) == _io._CREATE_MODE == 0o644
+    finally:
+        os.umask(old)
+
+
+def test_a_pool_wider_than_the_batch_gives_the_same_results(blocked_reach):
+    from reachrl import learn_many
+
+    cfg = NACConfig(max_trials=100)
+    wide = learn_many(blocked_reach, cfg, runs=2, threads=4096, progress=False)
+    one = learn_many(blocked_reach, cfg, runs=2, threads=1, progress=False)
+    assert [r.trials for r in wide] == [r.trials for r in one]
+
+
+def test_view_of_a_demo_redraws_the_task_of_its_config(tmp_path):
+    from reachrl.viewer import views_of
+
+    config = tmp_path / "c.toml"
+    config.write_text("[nac]\nmax_trials = 40\n[ds]\nalpha = 12.0\n")
+    main(["demo", "box", "--out", str(tmp_path), "--config", str(config)])
+    stored = json.loads((tmp_path / "demo_box.json").read_text())
+    assert stored["config_file"] == str(config.resolve())
+    views, _ = views_of(tmp_path / "demo_box.npz")
+    assert list(views) == ["demo box"]
+    config.write_text("[nac]\nmax_trials = 40\n[ds]\nalpha = 1e9\n")  # the recorded file is read again
+    with pytest.raises(ValueError, match="alpha"):
+        views_of(tmp_path / "demo_box.npz")

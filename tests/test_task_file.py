@@ -105,7 +105,7 @@ def test_learn_resumes_and_refuses_other_settings(tmp_path):
         ("size = [0.06, 0.06, 0.32]", "radius = 0.1", r"number 2 radius: not a key of a box"),
         ("center = [0.56, 0.0, 0.16]", "center = [0.50, -0.35, 0.30]", r"\[task\] start: the arm is in collision there"),
         ("self_collision = true", "self_collision = true\nignore_meshes = true", r"no link of the robot has collision"),
-        ("n_components = 5", 'n_components = "many"', r'\[model\] n_components: expected a positive integer or "bic"'),
+        ("n_components = 5", 'n_components = "many"', r'\[model\] n_components: expected an integer from 1 to 30 or "bic"'),
         ("max_trials = 3000", "max_trials = -3", r"\[learning\] NACConfig.max_trials must be a positive integer"),
         ("max_trials = 3000", 'max_trials = 3000\nclearance = "far"', r"\[learning\] NACConfig.clearance must be a number"),
         ('reward = "reach"', 'reward = "forbidden"', r"\[task\] reward: 'forbidden' needs \[\[scene.forbidden\]\]"),

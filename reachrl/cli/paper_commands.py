@@ -45,6 +45,7 @@ def demo(args: argparse.Namespace) -> int:
     ds_hand_error = float(np.linalg.norm(task.hand_path(res.ds_trajectory.positions)[-1] - hand_goal))
     summary = {
         "command": f"demo {args.task}",
+        "config_file": None if args.config is None else str(Path(args.config).resolve()),
         "seed": args.seed,
         "success": res.success,
         "trials": res.trials,

@@ -5,6 +5,7 @@ training data of the Gaussian mixture model."""
 from __future__ import annotations
 
 import csv
+import io
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -13,9 +14,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._arrays import Float
-from .._io import write_npz
+from .._io import read_bounded, read_npz, write_npz
 
 FORMAT_VERSION = 1
+#: The largest demonstration CSV read, bytes (a minute of 1 kHz joint states of 7 joints is about 10 MB).
+MAX_CSV_BYTES = 512 << 20
 
 
 class Demonstrations:
@@ -166,20 +169,26 @@ class Demonstrations:
         if not path.exists():
             raise FileNotFoundError(f"no demonstration file {str(path)!r}")
         if path.suffix == ".npz":
-            with np.load(path) as z:
-                version = int(z["format_version"]) if "format_version" in z else None
-                if version != FORMAT_VERSION:
-                    raise ValueError(f"{path}: demonstration format version {version}, this reachrl reads {FORMAT_VERSION}")
-                keys = sorted(k for k in z.files if k.startswith("demo_"))
-                return cls([z[k] for k in keys], float(z["dt"]), [str(n) for n in z["joint_names"]])
+            z = read_npz(path, "demonstration file")
+            version = int(z["format_version"]) if "format_version" in z else None
+            if version != FORMAT_VERSION:
+                raise ValueError(f"{path}: demonstration format version {version}, this reachrl reads {FORMAT_VERSION}")
+            missing = [k for k in ("dt", "joint_names") if k not in z]
+            if missing:
+                raise ValueError(f"{path}: no {missing} in this demonstration file")
+            keys = sorted(k for k in z if k.startswith("demo_"))
+            return cls([z[k] for k in keys], float(z["dt"]), [str(n) for n in np.atleast_1d(z["joint_names"])])
         if path.suffix == ".csv":
             return cls._from_csv(path)
         raise ValueError(f"unknown demonstration file type {path.suffix!r}: use .npz or .csv")
 
     @classmethod
     def _from_csv(cls, path: Path) -> Demonstrations:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
+        try:
+            text = read_bounded(path, "demonstration file", MAX_CSV_BYTES).decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        rows = list(csv.reader(io.StringIO(text, newline="")))
         if not rows or rows[0][:2] != ["demo", "t"] or len(rows[0]) < 3:
             raise ValueError(f"{path}: the first line must be 'demo,t,<joint names>'")
         names = rows[0][2:]

@@ -69,10 +69,16 @@ def connect(address: str, timeout: float = 10.0) -> Client:
             n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
         )
         return distributed.Client(cluster)
+    scheme = address.split("://", 1)[0] if "://" in address else "tcp"
+    if scheme not in ("tcp", "tls", "ws", "wss", "inproc"):
+        raise ValueError(f"--dask {address!r}: reachrl does not connect over {scheme!r} (tcp://host:port, or local:N)")
     try:
         return distributed.Client(address, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise OSError(f"no Dask scheduler answered at {address!r} within {timeout:g} s ({exc})") from None
+    except (TypeError, ValueError) as exc:
+        # tls:// without a security context, and other addresses Dask cannot use
+        raise ValueError(f"--dask {address!r}: Dask cannot connect to this address ({type(exc).__name__}: {exc})") from None
 
 
 def threads_for(client: Client) -> int:

@@ -61,7 +61,7 @@ def run_many(
         [c._core() for c in configs],
         list(seeds),
         list(learners),
-        threads,
+        None if threads is None else min(threads, n),  # a pool wider than the batch only costs its start
     )
     results: list[LearningResult | None] = [None] * n
 

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from .. import _core
 from .._arrays import Float
-from .._io import write_npz
+from .._io import read_npz, write_npz
 from ..world.ds import Trajectory
 
 if TYPE_CHECKING:
@@ -159,9 +159,11 @@ class LearningResult:
         -------
         LearningResult
         """
-        version = int(arrays["format_version"]) if "format_version" in arrays else None
+        stored = np.asarray(arrays.get("format_version"))
+        version = int(stored) if stored.shape == () and stored.dtype.kind in "iu" else None
         if version not in (3, RESULT_FORMAT):
             raise ValueError(f"learning result of format version {version}; this reachrl reads version {RESULT_FORMAT}")
+        _check_arrays(arrays, version == RESULT_FORMAT)
         times, goal = np.asarray(arrays["times"]), np.asarray(arrays["goal"])
 
         def traj(prefix: str) -> Trajectory:
@@ -214,8 +216,43 @@ class LearningResult:
         -------
         LearningResult
         """
-        with np.load(path) as z:
-            return cls.from_arrays({k: z[k] for k in z.files})
+        arrays = read_npz(path, "learning result")
+        try:
+            return cls.from_arrays(arrays)
+        except ValueError as exc:
+            raise ValueError(f"{os.fspath(path)}: {exc}") from None
+
+
+_SCALARS: tuple[str, ...] = ("success", "trials", "updates", "ds_distance", "modulation_distance", "ds_clearance")
+_SCALARS += ("modulation_clearance", "wall_time", "seed", "learner")
+
+
+def _check_arrays(arrays: Mapping[str, np.ndarray], with_gamma: bool) -> None:
+    """Every array of a stored result is there with the shape and kind the
+    others imply: a file edited by hand is an error naming the array, not a
+    crash."""
+    scalars = (*_SCALARS, "gamma_power") if with_gamma else _SCALARS
+    need = [*scalars, "times", "goal", "means", "rewards", "evaluation_trials", "evaluation_rewards"]
+    need += ["evaluation_ds_distances", "ds_hand", "modulation_hand"]
+    need += [f"{p}_{k}" for p in ("ds", "modulation") for k in ("positions", "velocities", "blocked")]
+    missing = [k for k in need if k not in arrays]
+    if missing:
+        raise ValueError(f"no {missing} in this learning result")
+    shape = {k: np.shape(arrays[k]) for k in need}
+    bad = [k for k in need if np.asarray(arrays[k]).dtype.kind not in "biuf"]
+    bad += [k for k in scalars if shape[k] != ()]
+    bad += [k for k in ("times", "goal", "rewards", "evaluation_trials", "evaluation_rewards") if len(shape[k]) != 1]
+    if bad:
+        raise ValueError(f"the arrays {bad} do not have the shapes of a learning result")
+    n, s = shape["times"][0], shape["goal"][0]
+    for p in ("ds", "modulation"):
+        for k, want in (("positions", (n, s)), ("velocities", (n, s)), ("blocked", (max(n - 1, 0),))):
+            if shape[f"{p}_{k}"] != want:
+                raise ValueError(f"{p}_{k} has shape {shape[f'{p}_{k}']}, but times and goal give {want}")
+    if len(shape["means"]) != 2 or shape["means"][1] != s:
+        raise ValueError(f"means has shape {shape['means']}, but goal gives (K, {s})")
+    if shape["evaluation_rewards"] != shape["evaluation_trials"]:
+        raise ValueError("evaluation_trials and evaluation_rewards differ in length")
 
 
 class Interrupted(KeyboardInterrupt):

@@ -13,10 +13,16 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from .._defaults import DEFAULTS, OPTIONS
+from .._io import read_bounded
 from ..learning.nac_config import NACConfig
 from ..world.ds import ContactModel
 
 T = TypeVar("T")
+
+#: The largest TOML file read, bytes (ours are kilobytes).
+MAX_TOML_BYTES = 4 << 20
+#: The most dotted parts a key or table name may have.
+MAX_KEY_PARTS = 16
 
 
 class ConfigError(ValueError):
@@ -81,6 +87,14 @@ BOOLEAN_NAC = ("learn_gamma",)
 OPTIONAL_NAC = ("hand_tolerance", "clearance")
 
 
+def _expected(name: str) -> str:
+    """What the learner's key ``name`` takes, in words (never a boolean)."""
+    default = getattr(NACConfig(), name)
+    if isinstance(default, str):
+        return f"one of the names {OPTIONS.get(name, [default])}"
+    return "an integer" if isinstance(default, int) else "a number"
+
+
 def nac_table(data: dict[str, Any], base: NACConfig, section: str = "nac") -> NACConfig:
     if not isinstance(data, dict):
         raise ConfigError(f"[{section}] must be a table")
@@ -93,7 +107,7 @@ def nac_table(data: dict[str, Any], base: NACConfig, section: str = "nac") -> NA
         if value is False and name in OPTIONAL_NAC:
             data[name] = None
         elif isinstance(value, bool) and name not in BOOLEAN_NAC:
-            what = "a number or false (off)" if name in OPTIONAL_NAC else "a number or a string, not a boolean"
+            what = "a number or false (off)" if name in OPTIONAL_NAC else _expected(name)
             raise ConfigError(f"[{section}] {name} must be {what}, got {value!r}")
     try:
         return replace(base, **data)
@@ -110,9 +124,35 @@ def read_toml(path: str | os.PathLike[str], what: str, error: type[ConfigError] 
     dict
     """
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise FileNotFoundError(f"no {what} {os.fspath(path)!r}")
     try:
-        return tomllib.loads(p.read_text())
+        text = read_bounded(p, what, MAX_TOML_BYTES).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:
+        raise error(str(exc)) from None
+    deep = _deepest_key(text)
+    if deep > MAX_KEY_PARTS:
+        raise error(f"{p}: a key or table name of {deep} dotted parts; at most {MAX_KEY_PARTS}")
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{p}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{p}: values nested too deeply to read") from None
+
+
+def _deepest_key(text: str) -> int:
+    """The most dotted parts of a key or table name on any line: the part
+    before ``=`` or inside ``[...]`` at the start of a line. (tomllib takes
+    time quadratic in them; no table of ours nests deeper than three.)
+    Strings with dots in values do not count; a quoted key with dots
+    counts more parts than it has, which only errs toward refusing keys
+    no reachrl file has."""
+    deepest = 0
+    for line in text.splitlines():
+        line = line.strip()
+        key = line.strip("[]") if line.startswith("[") else line.split("=", 1)[0] if "=" in line else ""
+        deepest = max(deepest, key.count(".") + 1 if key else 0)
+    return deepest

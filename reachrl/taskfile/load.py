@@ -49,6 +49,9 @@ from .tables import Table, TaskFileError
 TABLES = ("robot", "demonstrations", "model", "task", "ds", "scene", "learning")
 #: How many learners ``reachrl learn`` runs unless ``[learning] learners`` says.
 DEFAULT_LEARNERS = 8
+#: The most mixture components a model may have: each costs EM a pass over
+#: every sample, and a reaching movement needs a handful (the paper: 6).
+MAX_COMPONENTS = 30
 #: The candidate numbers of components of ``n_components = "bic"``.
 DEFAULT_BIC_RANGE = (2, 10)
 #: The keys of each shape type in ``[[scene.obstacles]]`` and ``[[scene.forbidden]]``.
@@ -165,16 +168,16 @@ def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
     try:
         if k == "bic":
             lo, hi = t.vector("bic_range", 2, DEFAULT_BIC_RANGE, " (the smallest and largest K)")
-            if lo != int(lo) or hi != int(hi) or not 1 <= lo <= hi:
-                raise t.error("bic_range", f"expected two integers 1 <= low <= high, got {[lo, hi]}")
+            if lo != int(lo) or hi != int(hi) or not 1 <= lo <= hi <= MAX_COMPONENTS:
+                raise t.error("bic_range", f"expected two integers 1 <= low <= high <= {MAX_COMPONENTS}, got {[lo, hi]}")
             candidates = range(int(lo), int(hi) + 1)
             model = GMR.select(demos, candidates, duration=duration, reg_covar=reg, init=init, random_state=seed)
-        elif isinstance(k, int) and not isinstance(k, bool) and k >= 1:
+        elif isinstance(k, int) and not isinstance(k, bool) and 1 <= k <= MAX_COMPONENTS:
             if t.has("bic_range"):
                 raise t.error("bic_range", 'only with n_components = "bic"')
             model = GMR(n_components=k, init=init, reg_covar=reg, random_state=seed).fit(demos, duration=duration)
         else:
-            raise t.error("n_components", f'expected a positive integer or "bic", got {k!r}')
+            raise t.error("n_components", f'expected an integer from 1 to {MAX_COMPONENTS} or "bic", got {k!r}')
     except TaskFileError:
         raise
     except ValueError as exc:
@@ -342,7 +345,6 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
     demos, dt = _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
     task_t = Table(file, "task", data.get("task", {}))
     duration = task_t.positive("duration", demos.mean_duration)
-    model = _model(Table(file, "model", data.get("model", {})), demos, duration)
     ds_t = Table(file, "ds", data.get("ds", {}))
     try:
         ds_cfg = build_table(DSConfig, "ds", ds_t.data)
@@ -358,8 +360,10 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
             contact=ds_cfg.contact,
             gamma_power=ds_cfg.gamma_power,
         )
-    except ValueError as exc:  # a rate too fast for dt, a duration shorter than dt
+    except ValueError as exc:  # a rate too fast for dt, a duration shorter than dt or of too many steps
         raise TaskFileError(f"{file}: [ds] / [task] duration / [demonstrations] dt: {exc}") from None
+    # after the system, so that a duration or step it refuses is named as such
+    model = _model(Table(file, "model", data.get("model", {})), demos, duration)
     scene = _scene(file, data.get("scene", {}))
     if scene.obstacles and not robot.collision_links:
         raise TaskFileError(

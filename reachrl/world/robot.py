@@ -15,9 +15,13 @@ from numpy.typing import ArrayLike
 from .. import _core
 from .._arrays import Float, as_array
 from .._defaults import DEFAULTS
+from .._io import read_bounded
 from .scene import Scene
 
 URDFError = _core.URDFError
+
+#: The largest URDF file read, bytes (robots' URDFs are kilobytes to a few megabytes).
+MAX_URDF_BYTES = 64 << 20
 
 _IK = DEFAULTS["ik"]
 _IKP = DEFAULTS["ik_posture"]
@@ -89,9 +93,13 @@ class Robot:
             (including a missing or malformed mesh file).
         """
         try:
-            text = open(path, encoding="utf-8").read()
-        except OSError as exc:
-            raise FileNotFoundError(f"cannot read URDF {os.fspath(path)!r}: {exc.strerror}") from None
+            text = read_bounded(path, "URDF", MAX_URDF_BYTES).decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise URDFError(f"URDF {os.fspath(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        except FileNotFoundError:
+            raise
+        except ValueError as exc:
+            raise URDFError(str(exc)) from None
         folder = os.path.dirname(os.path.abspath(path))
         return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs, self_collision)
 

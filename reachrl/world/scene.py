@@ -40,13 +40,21 @@ def rotation(rpy: Sequence[float]) -> np.ndarray:
     )
 
 
-def _vec3(value: Sequence[float], name: str) -> Vec3:
+#: The largest coordinate or size of a shape, metres: far beyond any robot's
+#: reach, and far below where the squared distances of the collision tests
+#: overflow (about 1e154 m, where a NaN distance once read as contact).
+MAX_EXTENT: float = 1e6
+
+
+def _vec3(value: Sequence[float], name: str, bound: float | None = MAX_EXTENT) -> Vec3:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}") from None
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    if bound is not None and np.any(np.abs(arr) > bound):
+        raise ValueError(f"{name} must lie within {bound:g} m of the origin, got {value!r}")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -56,9 +64,9 @@ def _positive(value: float, name: str, zero_ok: bool = False) -> float:
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not (np.isfinite(v) and (v >= MIN_SIZE or (zero_ok and v == 0))):
+    if not (np.isfinite(v) and (v >= MIN_SIZE or (zero_ok and v == 0)) and v <= MAX_EXTENT):
         least = f"0 or at least {MIN_SIZE:g} m" if zero_ok else f"positive (at least {MIN_SIZE:g} m)"
-        raise ValueError(f"{name} must be {least} and finite, got {value!r}")
+        raise ValueError(f"{name} must be {least}, at most {MAX_EXTENT:g} m and finite, got {value!r}")
     return v
 
 
@@ -77,7 +85,7 @@ class Box:
     name: str = "box"
 
     def __post_init__(self) -> None:
-        size = _vec3(self.size, f"{self.name}: size")
+        size = _vec3(self.size, f"{self.name}: size", bound=None)  # each is checked as a size below
         for s in size:
             _positive(s, f"{self.name}: size")
         _set(self, center=_vec3(self.center, f"{self.name}: center"), size=size, rpy=_vec3(self.rpy, f"{self.name}: rpy"))

@@ -118,6 +118,11 @@ pub(crate) fn vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<Point3<f64>>,
             )
         })
         .collect();
+    // A triangle soup (STL) repeats each corner about six times: the hull of
+    // the distinct points is the same hull, built from a sixth of them.
+    let mut points = points;
+    points.sort_unstable_by_key(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
+    points.dedup();
     if points.len() < 4 {
         return Err(Error::Urdf(format!(
             "mesh {} has {} vertices; a collision hull needs at least 4",
@@ -155,67 +160,83 @@ fn read_bounded(path: &Path) -> Result<Vec<u8>, Error> {
         .map_err(|e| Error::Urdf(format!("cannot read mesh {}: {e}", path.display())))
 }
 
-/// Every `count` a COLLADA document declares is a number of items written
-/// out in the same document (triangles, floats, indices), each taking at
-/// least one byte of it; a larger count is refused before the loader sizes
-/// a buffer by it. A `stride` must be a positive number no larger than the
-/// file either.
+/// The primitive elements of COLLADA whose index array mesh-loader sizes
+/// before reading it, and how many indices each of `count` primitives has
+/// (a polylist's are its `vcount` values).
+const SIZED_PRIMITIVES: [(&str, u64); 3] = [("triangles", 3), ("lines", 2), ("polylist", 0)];
+
+/// COLLADA declares sizes before its data (`count`, `stride`, `offset`,
+/// `vcount`), and mesh-loader reserves memory by them. Every declared item
+/// is written out in the document, each number taking at least two bytes
+/// (a digit and a separator), so a document of `n` bytes declaring more
+/// than `n / 2` of anything is malformed: refused here, before the loader
+/// would try to allocate it (a 700-byte file once asked for 48 GB).
 fn check_collada_counts(bytes: &[u8], path: &Path) -> Result<(), Error> {
-    let limit = bytes.len() as u64;
-    for (name, min) in [("count", 0u64), ("stride", 1)] {
-        for value in attribute_values(bytes, name) {
-            let n = std::str::from_utf8(value)
-                .ok()
-                .and_then(|v| v.trim().parse::<u64>().ok());
-            match n {
-                Some(n) if n >= min && n <= limit => {}
-                _ => {
-                    return Err(Error::Urdf(format!(
-                        "cannot read mesh {}: {name}=\"{}\" is not a whole number from {min} to the file's {limit} bytes",
-                        path.display(),
-                        String::from_utf8_lossy(value)
-                    )))
+    let fail = |what: String| {
+        Err(Error::Urdf(format!(
+            "cannot read mesh {}: {what}",
+            path.display()
+        )))
+    };
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return fail("a COLLADA file must be UTF-8 text".into());
+    };
+    let options = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..roxmltree::ParsingOptions::default()
+    };
+    let doc = match roxmltree::Document::parse_with_options(text, options) {
+        Ok(doc) => doc,
+        Err(e) => return fail(format!("not well-formed XML ({e})")),
+    };
+    let limit = bytes.len() as u64 / 2;
+    let number = |node: roxmltree::Node, name: &str| -> Result<Option<u64>, Error> {
+        match node.attribute(name) {
+            None => Ok(None),
+            Some(v) => match v.trim().parse::<u64>() {
+                Ok(n) if n <= limit => Ok(Some(n)),
+                _ => Err(Error::Urdf(format!(
+                    "cannot read mesh {}: {name}=\"{v}\" on <{}> is not a whole number up to {limit}, half the file's size",
+                    path.display(),
+                    node.tag_name().name()
+                ))),
+            },
+        }
+    };
+    for node in doc.descendants().filter(roxmltree::Node::is_element) {
+        for name in ["count", "offset", "set"] {
+            number(node, name)?;
+        }
+        if number(node, "stride")? == Some(0) {
+            return fail(format!("stride=\"0\" on <{}>", node.tag_name().name()));
+        }
+        let tag = node.tag_name().name();
+        let Some(&(_, per)) = SIZED_PRIMITIVES.iter().find(|(t, _)| *t == tag) else {
+            continue;
+        };
+        let mut stride = 1u64;
+        let mut indices = number(node, "count")?.unwrap_or(0).saturating_mul(per);
+        for child in node.children().filter(roxmltree::Node::is_element) {
+            match child.tag_name().name() {
+                "input" => stride = stride.max(number(child, "offset")?.unwrap_or(0) + 1),
+                "vcount" if per == 0 => {
+                    indices = child
+                        .text()
+                        .unwrap_or("")
+                        .split_ascii_whitespace()
+                        .map(|v| v.parse::<u64>().unwrap_or(u64::MAX))
+                        .fold(0u64, u64::saturating_add);
                 }
+                _ => {}
             }
+        }
+        if indices.saturating_mul(stride) > limit {
+            return fail(format!(
+                "<{tag}> declares {indices} vertices of {stride} indices each, more than the file can hold"
+            ));
         }
     }
     Ok(())
-}
-
-/// The values of every attribute `name` in an XML text, either quote.
-fn attribute_values<'a>(bytes: &'a [u8], name: &'a str) -> impl Iterator<Item = &'a [u8]> + 'a {
-    let key = name.as_bytes();
-    let mut at = 0;
-    std::iter::from_fn(move || {
-        while at + key.len() < bytes.len() {
-            let i = at;
-            at += 1;
-            let before_ok = i == 0 || bytes[i - 1].is_ascii_whitespace();
-            if !before_ok || &bytes[i..i + key.len()] != key {
-                continue;
-            }
-            let mut j = i + key.len();
-            while j < bytes.len() && bytes[j].is_ascii_whitespace() {
-                j += 1;
-            }
-            if bytes.get(j) != Some(&b'=') {
-                continue;
-            }
-            j += 1;
-            while j < bytes.len() && bytes[j].is_ascii_whitespace() {
-                j += 1;
-            }
-            let quote = match bytes.get(j) {
-                Some(&q) if q == b'"' || q == b'\'' => q,
-                _ => continue,
-            };
-            let start = j + 1;
-            let end = bytes[start..].iter().position(|&b| b == quote)? + start;
-            at = end + 1;
-            return Some(&bytes[start..end]);
-        }
-        None
-    })
 }
 
 thread_local! {
@@ -325,12 +346,89 @@ mod tests {
             (GOOD.0, r#"count="400" stride="3""#, GOOD.2, "malformed"),
             (GOOD.0, r#"count="4" stride="0""#, GOOD.2, "stride=\"0\""),
             (GOOD.0, r#"count="-4" stride="3""#, GOOD.2, "count=\"-4\""),
+            // an input offset of 4e9: the loader reserves count x 3 x (offset + 1) indices
+            (GOOD.0, GOOD.1, GOOD.2, "offset=\"4000000000\""),
         ] {
-            let err = load(&collada(triangles, accessor, indices))
-                .unwrap_err()
-                .to_string();
+            let mut doc = collada(triangles, accessor, indices);
+            if says.starts_with("offset") {
+                doc = doc.replace(r#"offset="0""#, r#"offset="4000000000""#);
+            }
+            let err = load(&doc).unwrap_err().to_string();
             assert!(err.contains(says) && err.contains(".dae"), "{err}");
         }
+    }
+
+    /// Random mutants of the tetrahedron: numbers (counts, strides, indices,
+    /// coordinates) replaced by hostile ones, spans deleted, elements
+    /// duplicated. Each is read or refused; none panics past `vertices` or
+    /// aborts. `REACHRL_FUZZ_CASES` sets the count (default 2000; run once
+    /// with 100 000).
+    #[test]
+    fn collada_mutants_are_read_or_refused() {
+        use rand::{RngExt, SeedableRng};
+        let cases: usize = std::env::var("REACHRL_FUZZ_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(2000);
+        let hostile = [
+            "0",
+            "-1",
+            "99",
+            "4000000000",
+            "18446744073709551615",
+            "1e9",
+            "nan",
+            "",
+            "3 3",
+            "x",
+            "2147483648",
+        ];
+        let base = collada(GOOD.0, GOOD.1, GOOD.2);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut read, mut refused) = (0, 0);
+        for case in 0..cases {
+            let mut doc = base.clone();
+            for _ in 0..rng.random_range(1..4) {
+                let at = rng.random_range(0..doc.len());
+                match rng.random_range(0..3) {
+                    0 => {
+                        // the number (or quoted value) after `at` becomes a hostile one
+                        let digits: Vec<usize> = doc[at..]
+                            .char_indices()
+                            .filter(|(_, c)| c.is_ascii_digit())
+                            .map(|(i, _)| i + at)
+                            .take(1)
+                            .collect();
+                        if let Some(&i) = digits.first() {
+                            let end = doc[i..]
+                                .find(|c: char| !c.is_ascii_digit() && c != '.')
+                                .map_or(doc.len(), |e| e + i);
+                            doc.replace_range(i..end, hostile[rng.random_range(0..hostile.len())]);
+                        }
+                    }
+                    1 => {
+                        let end = (at + rng.random_range(1..30)).min(doc.len());
+                        doc.replace_range(at..end, "");
+                    }
+                    _ => {
+                        if let Some(open) = doc[at..].find('<').map(|o| o + at) {
+                            if let Some(close) = doc[open..].find('>').map(|c| c + open + 1) {
+                                let piece = doc[open..close].to_string();
+                                doc.insert_str(close, &piece);
+                            }
+                        }
+                    }
+                }
+            }
+            let outcome = std::panic::catch_unwind(|| load(&doc));
+            match outcome {
+                Ok(Ok(_)) => read += 1,
+                Ok(Err(_)) => refused += 1,
+                Err(_) => panic!("mutant {case} panicked:\n{doc}"),
+            }
+        }
+        eprintln!("{cases} COLLADA mutants: {read} read, {refused} refused");
+        assert!(refused > 0);
     }
 
     #[test]

@@ -87,7 +87,13 @@ def stored_settings(out: str | os.PathLike[str]) -> tuple[str, Settings]:
     -------
     (str, Settings)
     """
-    marker = read_json(Path(out) / "settings.json")
+    path = Path(out) / "settings.json"
+    marker = read_json(path)
+    kinds = {"experiment": str, "seed": int, "quick": bool, "config": dict}
+    if not isinstance(marker, dict) or any(not isinstance(marker.get(k), t) for k, t in kinds.items()):
+        raise ValueError(f"{path}: not the settings of an experiment (expected {sorted(kinds)})")
+    if marker["experiment"] not in EXPERIMENTS or not (marker.get("runs") is None or isinstance(marker["runs"], int)):
+        raise ValueError(f"{path}: unknown experiment {marker['experiment']!r} or runs {marker.get('runs')!r}")
     data = dict(marker["config"])
     base = default_config(data["task"]) if data.get("task") in ("box", "chess") else Config()
     config = merge(base, data)
