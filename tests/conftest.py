@@ -21,3 +21,12 @@ from reachrl import Task  # noqa: E402
 @pytest.fixture(scope="session")
 def blocked_reach() -> Task:
     return blocked_reach_task()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def model_store(tmp_path_factory):
+    """Fitted models are kept in a store of this session's own (subprocesses
+    inherit it), so no test reads a model an earlier run left in the user's
+    cache."""
+    os.environ["REACHRL_CACHE"] = str(tmp_path_factory.mktemp("reachrl-cache"))
+    yield Path(os.environ["REACHRL_CACHE"])

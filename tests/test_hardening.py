@@ -387,3 +387,28 @@ def test_view_of_a_demo_redraws_the_task_of_its_config(tmp_path):
     config.write_text("[nac]\nmax_trials = 40\n[ds]\nalpha = 1e9\n")  # the recorded file is read again
     with pytest.raises(ValueError, match="alpha"):
         views_of(tmp_path / "demo_box.npz")
+
+
+def test_tampered_result_folders_are_clean_errors(tmp_path, capsys):
+    from reachrl.viewer import views_of
+
+    task = copy_example(tmp_path)
+    out = tmp_path / "out"
+    assert main(learn_args(task, out)) == 0
+    settings, summary = (out / "settings.json").read_text(), (out / "summary.json").read_text()
+    for file, text, message in [
+        (
+            "summary.json",
+            summary.replace('"best_learner": 0', '"best_learner": null').replace('"best_learner": 1', '"best_learner": null'),
+            "best_learner must be a learner index",
+        ),
+        ("settings.json", "[1, 2]", "expected a JSON object, got list"),
+        ("settings.json", json.dumps({**json.loads(settings), "task_file": 3}), "task_file must be the task file's path"),
+        ("summary.json", "{not json", "not JSON"),
+    ]:
+        (out / file).write_text(text)
+        with pytest.raises(ValueError, match=message):
+            views_of(out)
+        assert main(["view", str(out)]) == 2
+        (out / "settings.json").write_text(settings)
+        (out / "summary.json").write_text(summary)

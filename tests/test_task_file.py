@@ -244,3 +244,39 @@ def test_a_system_too_fast_for_its_step_names_the_tables(tmp_path):
     path = variant(tmp_path, '[task]\nstart = "demonstrations"', '[ds]\nalpha = 500.0\n\n[task]\nstart = "demonstrations"')
     with pytest.raises(TaskFileError, match=r"\[ds\] / \[task\] duration / \[demonstrations\] dt: alpha \* dt must be at most 1"):
         load_task(path)
+
+
+def test_a_fitted_model_is_stored_and_reused_and_a_change_refits(tmp_path, monkeypatch):
+    """The second load of a task file takes its model from the store (the
+    same parameters, no EM); a changed demonstration or [model] setting is
+    fitted anew; with the model stored, `check` imports neither scikit-learn
+    nor matplotlib."""
+    from reachrl.imitation import gmr as gmr_module
+
+    monkeypatch.setenv("REACHRL_CACHE", str(tmp_path / "store"))
+    first = load_task(EXAMPLE)
+    assert len(list((tmp_path / "store" / "models").glob("*.npz"))) == 1
+    fits = []
+    monkeypatch.setattr(gmr_module.GMR, "fit", lambda self, *a, **k: fits.append(1) or pytest.fail("refitted"))
+    again = load_task(EXAMPLE)
+    np.testing.assert_array_equal(again.model.means, first.model.means)
+    np.testing.assert_array_equal(again.task.basis.h, first.task.basis.h)
+    monkeypatch.undo()
+    monkeypatch.setenv("REACHRL_CACHE", str(tmp_path / "store"))
+    other = load_task(variant(tmp_path, "n_components = 5", "n_components = 4"))
+    assert other.model.n_components == 4
+    demos = tmp_path / "demos.csv"
+    lines = (EXAMPLE.parent / "arm7_demos.csv").read_text().splitlines()
+    rows = [r.split(",") for r in lines[1:]]
+    rows[5][3] = repr(float(rows[5][3]) + 1e-3)
+    demos.write_text("\n".join([lines[0], *(",".join(r) for r in rows)]) + "\n")
+    changed = load_task(variant(tmp_path, 'file = "arm7_demos.csv"', f'file = "{demos}"', name="changed.toml"))
+    assert not np.array_equal(changed.model.means, first.model.means)
+    assert len(list((tmp_path / "store" / "models").glob("*.npz"))) == 3
+    code = (
+        "import sys; from reachrl.cli import main; main(['check', sys.argv[1]]); "
+        "print(sorted(m for m in ('sklearn', 'matplotlib') if m in sys.modules))"
+    )
+    env = {**__import__("os").environ, "REACHRL_CACHE": str(tmp_path / "store")}
+    out = subprocess.run([sys.executable, "-c", code, str(EXAMPLE)], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -256,9 +256,7 @@ class GMR:
         priors, means, covs = self._fitted()
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         comp = np.stack([_log_gauss(X, means[k], covs[k]) for k in range(self.n_components)], axis=1)
-        from scipy.special import logsumexp
-
-        out: Float = logsumexp(comp + np.log(priors), axis=1)
+        out: Float = _logsumexp(comp + np.log(priors))[:, 0]
         return out
 
     def _conditioning(self) -> tuple[Float, Float, Float, Float, Float]:
@@ -284,9 +282,7 @@ class GMR:
         logp = np.log(priors)[None, :] - 0.5 * (
             np.log(2 * np.pi * s_t)[None, :] + (t[:, None] - mu_t[None, :]) ** 2 / s_t[None, :]
         )
-        from scipy.special import logsumexp
-
-        h: Float = np.exp(logp - logsumexp(logp, axis=1, keepdims=True))
+        h: Float = np.exp(logp - _logsumexp(logp))
         return h
 
     def predict(self, t: ArrayLike, covariance: CovarianceForm = "paper") -> tuple[Float, Float]:
@@ -358,3 +354,13 @@ def _log_gauss(X: Float, mean: Float, cov: Float) -> Float:
     L = np.linalg.cholesky(cov)
     z = np.linalg.solve(L, (X - mean).T)
     return -0.5 * (np.sum(z**2, axis=0) + len(mean) * np.log(2 * np.pi)) - np.log(np.diag(L)).sum()
+
+
+def _logsumexp(a: Float) -> Float:
+    """``log sum_k exp(a[:, k])`` of each row, shape (N, 1), shifted by the
+    row's largest term so nothing overflows. NumPy alone: SciPy's import
+    costs the commands more than half a second."""
+    top = np.max(a, axis=1, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    out: Float = top + np.log(np.sum(np.exp(a - top), axis=1, keepdims=True))
+    return out

@@ -43,6 +43,7 @@ from ..settings.toml import ConfigError, DSConfig, build_table, nac_table, read_
 from ..world.ds import DynamicalSystem
 from ..world.robot import Robot
 from ..world.scene import Box, Capsule, Cylinder, Scene, Shape, Sphere
+from .model_store import load_model, model_key, store_model
 from .tables import Table, TaskFileError
 
 #: The tables a task file may have.
@@ -155,6 +156,8 @@ def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
 
 
 def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
+    """The ``[model]`` table's mixture: from the model store when it was
+    fitted to the same demonstrations and settings before, else by EM."""
     k = t.raw("n_components") if t.has("n_components") else 6
     reg = t.get("reg_covar", float, REG_COVAR)
     if reg < 0:
@@ -165,24 +168,31 @@ def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
     seed = t.get("seed", int, 0)
     if seed < 0:
         raise t.error("seed", f"expected a non-negative integer, got {seed!r}")
+    if k == "bic":
+        lo, hi = t.vector("bic_range", 2, DEFAULT_BIC_RANGE, " (the smallest and largest K)")
+        if lo != int(lo) or hi != int(hi) or not 1 <= lo <= hi <= MAX_COMPONENTS:
+            raise t.error("bic_range", f"expected two integers 1 <= low <= high <= {MAX_COMPONENTS}, got {[lo, hi]}")
+        candidates: list[int] = list(range(int(lo), int(hi) + 1))
+    elif isinstance(k, int) and not isinstance(k, bool) and 1 <= k <= MAX_COMPONENTS:
+        if t.has("bic_range"):
+            raise t.error("bic_range", 'only with n_components = "bic"')
+        candidates = [k]
+    else:
+        raise t.error("n_components", f'expected an integer from 1 to {MAX_COMPONENTS} or "bic", got {k!r}')
+    t.finish()
+    settings = {"candidates": candidates, "bic": k == "bic", "reg_covar": repr(reg), "init": init, "seed": seed}
+    key = model_key(demos, settings, duration)
+    model = load_model(key)
+    if model is not None:
+        return model
     try:
         if k == "bic":
-            lo, hi = t.vector("bic_range", 2, DEFAULT_BIC_RANGE, " (the smallest and largest K)")
-            if lo != int(lo) or hi != int(hi) or not 1 <= lo <= hi <= MAX_COMPONENTS:
-                raise t.error("bic_range", f"expected two integers 1 <= low <= high <= {MAX_COMPONENTS}, got {[lo, hi]}")
-            candidates = range(int(lo), int(hi) + 1)
             model = GMR.select(demos, candidates, duration=duration, reg_covar=reg, init=init, random_state=seed)
-        elif isinstance(k, int) and not isinstance(k, bool) and 1 <= k <= MAX_COMPONENTS:
-            if t.has("bic_range"):
-                raise t.error("bic_range", 'only with n_components = "bic"')
-            model = GMR(n_components=k, init=init, reg_covar=reg, random_state=seed).fit(demos, duration=duration)
         else:
-            raise t.error("n_components", f'expected an integer from 1 to {MAX_COMPONENTS} or "bic", got {k!r}')
-    except TaskFileError:
-        raise
+            model = GMR(n_components=k, init=init, reg_covar=reg, random_state=seed).fit(demos, duration=duration)
     except ValueError as exc:
         raise t.error("n_components", str(exc)) from None
-    t.finish()
+    store_model(key, model)
     return model
 
 

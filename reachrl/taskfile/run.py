@@ -203,6 +203,11 @@ def learn_task(
     store = RunStore(out / "runs", (marker, mine))
     keys = [f"learner_{i:04d}" for i in range(setup.learners)]
     pending = [i for i, k in enumerate(keys) if not store.has(k)]
+    written = OUTPUTS + (FIGURES if figures else ())
+    if not pending and marker.exists() and all((out / n).is_file() for n in written):
+        # a finished folder of these inputs and settings: nothing to redo
+        done: dict[str, Any] = read_json(out / "summary.json")
+        return done
     t0 = time.perf_counter()
 
     def saved(j: int, r: LearningResult) -> None:
@@ -281,6 +286,7 @@ def learn_task(
         },
         "settings": setup.settings,
     }
+    write_json(out / "summary.json", summary, strict=True)  # the results are safe before the figures
     if figures:
         from ..views import drawing, task_figures
 
@@ -290,5 +296,4 @@ def learn_task(
             setup.task, setup.demonstrations, unlearned, chosen.ds_trajectory, joint_names=names, path=out / "joints"
         )
         drawing.close_all()
-    write_json(out / "summary.json", summary, strict=True)
     return summary

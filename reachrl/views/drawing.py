@@ -37,7 +37,9 @@ def close_all() -> None:
     plt.close("all")
 
 
-def save_figure(fig: Figure, path: str | os.PathLike[str], formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
+def save_figure(
+    fig: Figure, path: str | os.PathLike[str], formats: Sequence[str] = ("png", "pdf"), tight: bool = True
+) -> list[Path]:
     """Save ``fig`` as ``path`` in every format of ``formats`` (same stem);
     each file is written to a temporary name and moved into place."""
     base = Path(path)
@@ -48,7 +50,9 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], formats: Sequence[str
     for fmt in formats:
         target = base.with_suffix(f".{fmt}")
         tmp = target.with_name(f".{target.name}.tmp")
-        fig.savefig(tmp, format=fmt, dpi=130, bbox_inches="tight")
+        # a tight box lays the figure out once more per file: figures that
+        # lay themselves out (tight_layout) skip it, at half the saving time
+        fig.savefig(tmp, format=fmt, dpi=130, bbox_inches="tight" if tight else None)
         os.replace(tmp, target)
         written.append(target)
     return written

@@ -143,9 +143,11 @@ class ArmDrawing:
 
 
 # -- the figure ------------------------------------------------------------------
-def _r(a: np.ndarray) -> list[float]:
-    out: list[float] = np.round(np.asarray(a, dtype=float), DECIMALS).tolist()
-    return out
+def _r(a: np.ndarray) -> np.ndarray:
+    """Coordinates rounded to ``DECIMALS`` as float32: plotly takes a NumPy
+    array without checking it element by element (Python lists cost the
+    view seconds) and writes it as a typed array, 4 bytes a number."""
+    return np.round(np.asarray(a, dtype=float), DECIMALS).astype(np.float32)
 
 
 def _mesh(points: np.ndarray, faces: np.ndarray, colour: str, opacity: float, name: str, legend: bool = True) -> go.Mesh3d:

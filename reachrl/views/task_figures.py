@@ -72,7 +72,7 @@ def task_paths(
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, tight=False)
     return fig
 
 
@@ -114,5 +114,5 @@ def joint_angles(
             ax.set_ylabel("angle [rad]")
     fig.tight_layout()
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, tight=False)
     return fig

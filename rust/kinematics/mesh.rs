@@ -94,10 +94,15 @@ pub(crate) fn vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<Point3<f64>>,
     let scene = match loaded {
         Ok(Ok(scene)) => scene,
         Ok(Err(e)) => {
+            // mesh-loader 0.1.13 writes a few messages with a literal `{path:?}`
+            let e = e
+                .to_string()
+                .replace(" {path:?}", "")
+                .replace(" ({path:?})", "");
             return Err(Error::Urdf(format!(
                 "cannot read mesh {}: {e}",
                 path.display()
-            )))
+            )));
         }
         Err(why) => {
             return Err(Error::Urdf(format!(
@@ -429,6 +434,17 @@ mod tests {
         }
         eprintln!("{cases} COLLADA mutants: {read} read, {refused} refused");
         assert!(refused > 0);
+    }
+
+    #[test]
+    fn an_unknown_mesh_format_is_named_with_its_file() {
+        let dir = std::env::temp_dir().join(format!("reachrl-ply-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("part.ply");
+        std::fs::write(&path, "ply\nformat ascii 1.0\nend_header\n").unwrap();
+        let err = vertices(&path, [1.0; 3]).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(err.contains("part.ply") && !err.contains("{path"), "{err}");
     }
 
     #[test]
