@@ -328,10 +328,17 @@ TASK_LINES = [i for i, line in enumerate(TASK_FILE.read_text().splitlines()) if 
 TASK_VALUES = st.one_of(
     TOML_VALUES,
     st.sampled_from(['"demonstrations"', '"bic"', "[0.0, 0.0, 0.0]", "[1e9, 0, 0]", '"pibb"', '"cone"', "[]", "false", '""']),
+    # the shapes of the hardening issue: tiny steps, huge counts and sizes, hostile names, deep tables
+    st.sampled_from(["1e-300", "1e-7", "2147483647", "1e6", "1.3e154", "[1, 60]", '"<!--<script>"', "{a = {b = {c = 1}}}"]),
 )
 
 
-@settings(FAST, max_examples=40)  # a load fits the model: about 0.3 s each
+#: Task-file mutants a run tries (40 in CI; each fits a model unless the
+#: model store has it): REACHRL_TASK_FUZZ=100000 for a long run.
+TASK_FUZZ = int(__import__("os").environ.get("REACHRL_TASK_FUZZ", "40"))
+
+
+@settings(FAST, max_examples=TASK_FUZZ)
 @given(st.lists(st.tuples(st.sampled_from(TASK_LINES), TASK_VALUES), min_size=1, max_size=3))
 def test_task_file_mutants_load_or_are_refused_with_a_task_file_error(tmp_path_factory, edits):
     """The worked example with up to three values replaced at random loads

@@ -266,9 +266,12 @@ def test_stored_inputs_are_tied_to_their_contents():
             r"\[learning\] method: learn_gamma",
         ),
         ("learners = 2", 'learners = 2\nmethod = "pibb"\nexploration = "step"', r"\[learning\] method: black-box methods"),
+        ("n_components = 5", 'n_components = "bic"\nbic_range = [1, 60]', r"\[model\] bic_range: expected two integers"),
+        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e-9', r"\[task\] duration .*at least one time step"),
+        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e6', r"\[task\] duration .*at most 1000000 samples"),
     ],
 )
-def test_learner_tables_that_would_be_dropped_or_fail_late_are_refused_on_load(tmp_path, old, new, message):
+def test_settings_that_were_dropped_unbounded_or_misattributed_are_refused_with_their_key(tmp_path, old, new, message):
     task = copy_example(tmp_path)
     text = task.read_text()
     assert old in text
@@ -309,23 +312,6 @@ def test_a_dask_address_reachrl_cannot_use_is_a_clean_error(address, capsys, tmp
     pytest.importorskip("distributed")
     assert main(learn_args(copy_example(tmp_path), tmp_path / "out") + ["--dask", address]) == 2
     assert address in capsys.readouterr().err
-
-
-@pytest.mark.parametrize(
-    ("old", "new", "message"),
-    [
-        ("n_components = 5", 'n_components = "bic"\nbic_range = [1, 60]', r"\[model\] bic_range: expected two integers"),
-        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e-9', r"\[task\] duration .*at least one time step"),
-        ('start = "demonstrations"', 'start = "demonstrations"\nduration = 1e6', r"\[task\] duration .*at most 1000000 samples"),
-    ],
-)
-def test_unbounded_or_misattributed_settings_name_their_key(tmp_path, old, new, message):
-    task = copy_example(tmp_path)
-    text = task.read_text()
-    assert old in text
-    task.write_text(text.replace(old, new, 1))
-    with pytest.raises(TaskFileError, match=message):
-        load_task(task)
 
 
 def test_files_that_are_not_what_they_claim_are_named(tmp_path):

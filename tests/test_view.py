@@ -131,3 +131,18 @@ def test_a_task_without_a_learner_shows_its_unlearned_movement(learned):
     fig = view(task)
     assert [f.name for f in fig.frames][0] == "u0" and "learned (DS)" not in [t.name for t in fig.data]
     assert task_view(task).layout.sliders[0].steps[0].label == "0.00"
+
+
+def test_the_axes_hold_every_obstacle():
+    """The scene's axes range over every obstacle, not only the arm and the
+    hand paths (the arm7 table's top, at z = 0, was cut off)."""
+    from reachrl import load_task
+
+    task = load_task(EXAMPLE).task
+    fig = view(task)
+    ranges = [fig.layout.scene[f"{a}axis"].range for a in "xyz"]
+    for shape in task.scene.obstacles:
+        lo = np.asarray(shape.center) - np.asarray(shape.size) / 2
+        hi = np.asarray(shape.center) + np.asarray(shape.size) / 2
+        for i, (a, b) in enumerate(ranges):
+            assert a <= lo[i] and hi[i] <= b, (shape.name, "xyz"[i], (a, b), (lo[i], hi[i]))

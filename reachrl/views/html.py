@@ -216,8 +216,10 @@ def task_view(
     scene = task.scene or Scene()
     main = learned if learned is not None else unlearned
     traces: list[Any] = [_mesh(arm.vertices(main.positions[0]), arm.faces, COLOURS["arm"], 1.0, "arm")]
+    shown: list[np.ndarray] = []  # every drawn body's points: the axes' range holds them all
     for group, colour, opacity in (("obstacles", COLOURS["obstacle"], 0.45), ("forbidden", COLOURS["forbidden"], 0.2)):
         bodies = [_scene_body(s) for s in getattr(scene, group)]
+        shown += [p for p, _ in bodies]
         if bodies:
             offsets = np.cumsum([0] + [len(p) for p, _ in bodies[:-1]])
             pts = np.vstack([p for p, _ in bodies])
@@ -275,7 +277,7 @@ def task_view(
     )
     pause: list[Any] = [None]  # plotly's way to stop an animation
     buttons.append({"label": "❚❚", "method": "animate", "args": [pause, _still()]})
-    pts = np.vstack([robot.hand_position(t.positions) for _, t, _ in paths] + [arm.vertices(main.positions[0])])
+    pts = np.vstack([robot.hand_position(t.positions) for _, t, _ in paths] + [arm.vertices(main.positions[0]), *shown])
     centre, half = (pts.max(0) + pts.min(0)) / 2, (pts.max(0) - pts.min(0)).max() / 2 + 0.05
     axes = {a: {"range": [centre[i] - half, centre[i] + half], "title": f"{a} [m]"} for i, a in enumerate("xyz")}
     layout = go.Layout(
