@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import _core
 from .._io import write_text
 from ..world.ds import Trajectory
 from ..world.scene import Box, Capsule, Cylinder, Scene, Shape, Sphere, rotation
@@ -100,9 +101,8 @@ def _spread(points: np.ndarray, k: int) -> np.ndarray:
 
 
 def _hull_faces(points: np.ndarray) -> np.ndarray:
-    from scipy.spatial import ConvexHull
-
-    return np.asarray(ConvexHull(points).simplices)
+    """The triangles of the points' convex hull (the core's parry hull)."""
+    return np.asarray(_core.convex_hull(np.ascontiguousarray(points, dtype=np.float64)), dtype=np.int64).reshape(-1, 3)
 
 
 def _scene_body(shape: Shape) -> tuple[np.ndarray, np.ndarray]:

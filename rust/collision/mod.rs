@@ -11,6 +11,7 @@ mod subset_memo;
 
 pub use arm::{Arm, ArmInScene, ShapeOutline, Touch};
 pub use scene::{Body, Scene};
+pub use shapes::hull_triangles;
 
 #[cfg(test)]
 mod tests {

@@ -186,6 +186,37 @@ fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &P
     }
 }
 
+/// The triangles of the convex hull of `points`, as indices into `points`
+/// (parry's hull, for drawing a shape: the view draws each mesh link and
+/// round body as the hull of points on its surface).
+pub fn hull_triangles(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, Error> {
+    let key = |p: &Point3<f64>| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+    let (kept, triangles) = parry3d_f64::transformation::try_convex_hull(points).map_err(|e| {
+        invalid(format!(
+            "no convex hull of these {} points ({e:?})",
+            points.len()
+        ))
+    })?;
+    // parry returns the used points themselves: find each among the inputs
+    let mut index = std::collections::HashMap::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate().rev() {
+        index.insert(key(p), i as u32);
+    }
+    triangles
+        .iter()
+        .map(|t| {
+            let mut out = [0u32; 3];
+            for (o, &k) in out.iter_mut().zip(t) {
+                *o = *kept
+                    .get(k as usize)
+                    .and_then(|p| index.get(&key(p)))
+                    .ok_or_else(|| invalid("a hull vertex that is not an input point"))?;
+            }
+            Ok(out)
+        })
+        .collect()
+}
+
 /// Whether two placed shapes touch or overlap (exact).
 pub(crate) fn touching(
     pa: &Isometry3<f64>,
@@ -240,6 +271,20 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
+
+    #[test]
+    fn a_cubes_hull_is_twelve_triangles_of_its_corners() {
+        let mut corners: Vec<Point3<f64>> = (0..8)
+            .map(|i| Point3::new(f64::from(i & 1), f64::from((i >> 1) & 1), f64::from(i >> 2)))
+            .collect();
+        corners.push(Point3::new(0.5, 0.5, 0.5)); // inside: in no triangle
+        let triangles = hull_triangles(&corners).unwrap();
+        assert_eq!(triangles.len(), 12);
+        for t in &triangles {
+            assert!(t.iter().all(|&i| i < 8) && t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+        }
+        assert!(hull_triangles(&corners[..2]).is_err());
+    }
 
     #[test]
     fn a_hulls_sphere_rules_out_only_what_cannot_touch() {

@@ -7,7 +7,9 @@ mod ds;
 mod nac;
 mod robot;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -54,6 +56,27 @@ pub(crate) fn matrix<'py>(
     cols: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_vec(py, data).reshape([rows, cols])
+}
+
+/// The triangles (rows of three indices into `points`) of the convex hull
+/// of `points` (n, 3).
+#[pyfunction]
+fn convex_hull(points: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[u32; 3]>> {
+    let flat = slice2("points", &points)?;
+    if points.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "points must have shape (n, 3), got {:?}",
+            points.shape()
+        )));
+    }
+    let pts: Vec<nalgebra::Point3<f64>> = flat
+        .chunks_exact(3)
+        .map(|c| nalgebra::Point3::new(c[0], c[1], c[2]))
+        .collect();
+    if pts.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(PyValueError::new_err("points must be finite"));
+    }
+    crate::collision::hull_triangles(&pts).map_err(to_py)
 }
 
 /// Every default of the core, by section and field name, as the Python
@@ -160,6 +183,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ds::gamma, m)?)?;
     m.add_function(wrap_pyfunction!(ds::joint_limit_factor, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(convex_hull, m)?)?;
     m.add_function(wrap_pyfunction!(options, m)?)?;
     Ok(())
 }
