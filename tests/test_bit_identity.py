@@ -61,7 +61,7 @@ def test_the_committed_experiments_learn_as_well(experiment):
 
     One ulp in a fitted mean can change one chaotic learner's trial count
     (measured: 1 of 22 learners of Fig 9's start 23 under another OpenBLAS
-    kernel, its total moving from 31 309 to 31 185 or 32 105). So success and
+    kernel, its total moving from 31 308 to 31 361 or 32 082). So success and
     first-trial counts may differ by one learner, and the mean trial count by
     two standard errors of the committed runs (a learner worse in earnest,
     every trial count up by a third, fails at Fig 9's and Fig 15's starts)."""
