@@ -118,3 +118,17 @@ def test_a_command_that_fails_before_any_result_leaves_no_marker(tmp_path, capsy
     # the corrected command is not refused as "results of other settings"
     assert main(["experiment", "fig7", "--quick", "--runs", "1", "--out", str(out), "--no-progress"]) == 0
     assert (out / "settings.json").exists()
+
+
+def test_ctrl_c_in_a_learning_command_says_where_to_resume(tmp_path, capsys):
+    from reachrl import Interrupted
+    from reachrl.cli.resumable import run_resumably
+
+    def stopped(executor):
+        assert executor is None  # no --dask: this machine
+        raise Interrupted([None, None])
+
+    assert run_resumably(None, tmp_path, stopped) is None
+    err = capsys.readouterr().err
+    assert "0 of 2 learners finished" in err and str(tmp_path) in err and "run the same command to resume" in err
+    assert run_resumably(None, tmp_path, lambda executor: 7) == 7

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..paper.catalogue import EXPERIMENT_TASKS, TaskName
+from .resumable import INTERRUPTED, run_resumably
 
 if TYPE_CHECKING:
     from ..paper.config import Config
@@ -102,7 +103,6 @@ def demo_ds(out: Path) -> int:
 
 
 def experiment(args: argparse.Namespace) -> int:
-    from ..learning.result import Interrupted
     from ..paper.config import load_config
     from ..paper.experiments import registry as experiments
 
@@ -119,14 +119,11 @@ def experiment(args: argparse.Namespace) -> int:
                 f"{', '.join(others)} run on their task's shipped settings",
                 file=sys.stderr,
             )
-    executor = None
-    if args.dask:
-        from ..learning.distributed import connect
-
-        executor = connect(args.dask)
     t0 = time.perf_counter()
-    try:
-        summary = experiments.run(
+    summary = run_resumably(
+        args.dask,
+        out,
+        lambda executor: experiments.run(
             args.name,
             out,
             config,
@@ -136,15 +133,10 @@ def experiment(args: argparse.Namespace) -> int:
             quick=args.quick,
             progress=not args.no_progress,
             executor=executor,
-        )
-    except Interrupted as exc:
-        print(
-            f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
-        )
-        return 130
-    finally:
-        if executor is not None:
-            executor.close()
+        ),
+    )
+    if summary is None:
+        return INTERRUPTED
     print(describe(args.name, summary))
     print(f"  {time.perf_counter() - t0:.1f} s; results in {out}")
     return 0

@@ -4,8 +4,9 @@ for any result."""
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+
+from .resumable import INTERRUPTED, run_resumably
 
 
 def check(args: argparse.Namespace) -> int:
@@ -64,7 +65,6 @@ def check(args: argparse.Namespace) -> int:
 def learn(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from ..learning.result import Interrupted
     from ..taskfile.load import load_task
     from ..taskfile.run import learn_task
 
@@ -76,21 +76,13 @@ def learn(args: argparse.Namespace) -> int:
     if args.threads is not None:
         setup = replace(setup, threads=args.threads)
     out = Path(args.out or f"results/{setup.path.stem}")
-    executor = None
-    if args.dask:
-        from ..learning.distributed import connect
-
-        executor = connect(args.dask)
-    try:
-        s = learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=not args.no_figures)
-    except Interrupted as exc:
-        print(
-            f"reachrl: interrupted ({exc}); finished learners are saved in {out}, run the same command to resume", file=sys.stderr
-        )
-        return 130
-    finally:
-        if executor is not None:
-            executor.close()
+    s = run_resumably(
+        args.dask,
+        out,
+        lambda executor: learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=not args.no_figures),
+    )
+    if s is None:
+        return INTERRUPTED
     b = s["best"]
     print(f"{setup.task.name}: {s['solved']} of {s['learners']} learners solved it, median {s['median_trials']:g} trials")
     print(
