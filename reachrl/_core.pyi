@@ -131,6 +131,20 @@ class Robot:
         max_iterations: int,
         damping: float,
     ) -> tuple[_F64, bool, float, int]: ...
+    def ik_pose(
+        self,
+        position: tuple[float, float, float],
+        orientation: tuple[float, float, float, float],
+        q0: _F64,
+        rest: _F64 | None,
+        tolerance: float,
+        angle_tolerance: float,
+        orientation_weight: float,
+        gain: float,
+        max_iterations: int,
+        damping: float,
+        restarts: int,
+    ) -> tuple[_F64, bool, float, float, int]: ...
     def in_collision(self, qs: _F64, scene: Scene) -> NDArray[np.bool_]: ...
     def distance(self, qs: _F64, scene: Scene) -> _F64: ...
     def hand_in_forbidden(self, qs: _F64, scene: Scene) -> NDArray[np.bool_]: ...

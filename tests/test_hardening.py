@@ -232,7 +232,7 @@ def test_hostile_names_cannot_break_out_of_the_page(tmp_path):
     assert any(hostile in str(n) for n in names)  # the name itself reaches the page's legend
 
 
-def test_a_start_from_the_demonstrations_outside_the_joint_limits_names_the_key(tmp_path):
+def test_demonstrations_outside_the_joint_limits_name_the_demonstration_line_and_joint(tmp_path):
     task = copy_example(tmp_path)
     demos = tmp_path / "arm7_demos.csv"
     lines = demos.read_text().splitlines()
@@ -241,7 +241,8 @@ def test_a_start_from_the_demonstrations_outside_the_joint_limits_names_the_key(
         if float(r[1]) == 0.0:
             r[2] = "-3.0"  # a1 is limited to about +-2.97 rad
     demos.write_text("\n".join([lines[0], *(",".join(r) for r in rows)]) + "\n")
-    with pytest.raises(TaskFileError, match=r"\[task\] start: the demonstrations' mean start has joint\(s\) outside"):
+    message = r"\[demonstrations\] file: .*arm7_demos.csv: demonstration 0, line 2: joint a1 = -3 is outside its limits"
+    with pytest.raises(TaskFileError, match=message):
         load_task(task)
 
 

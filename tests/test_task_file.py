@@ -128,7 +128,8 @@ def test_demonstrations_must_name_the_robots_joints(tmp_path):
     path = variant(tmp_path, "[demonstrations]", "[demonstrations]").read_text()
     path = path.replace(f'"{EXAMPLE.parent}/arm7_demos.csv"', f'"{demos}"')
     (tmp_path / "task.toml").write_text(path)
-    with pytest.raises(TaskFileError, match=r"\[demonstrations\] file: .*'wrist'.*name the columns as the URDF"):
+    message = r"\[demonstrations\] file: .*no column for the joint\(s\) \['a7'\].*'wrist'.*name the columns as the URDF"
+    with pytest.raises(TaskFileError, match=message):
         load_task(tmp_path / "task.toml")
 
 

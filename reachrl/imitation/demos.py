@@ -21,6 +21,59 @@ FORMAT_VERSION = 1
 MAX_CSV_BYTES = 512 << 20
 
 
+def read_table(path: str | os.PathLike[str]) -> tuple[list[str], list[tuple[str, Float, Float, np.ndarray]]]:
+    """A demonstration CSV's columns: the header names ``demo``, ``t`` and
+    the others (joints, or hand-pose coordinates) in any order.
+
+    Returns
+    -------
+    names : list of str
+        The columns besides ``demo`` and ``t``, in the file's order.
+    blocks : list of (demo, times, values, lines)
+        Each demonstration's id, its rows' times ``(n,)`` and values
+        ``(n, len(names))``, and the file's line numbers of its rows, in the
+        order the ids first appear.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, line and column of anything not a number.
+    """
+    path = Path(path)
+    try:
+        text = read_bounded(path, "demonstration file", MAX_CSV_BYTES).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    header = [h.strip() for h in rows[0]] if rows else []
+    if "demo" not in header or "t" not in header or len(header) < 3:
+        raise ValueError(f"{path}: the first line must name the columns demo, t and one per joint, got {header}")
+    duplicated = sorted({h for h in header if header.count(h) > 1})
+    if duplicated:
+        raise ValueError(f"{path}: column(s) {duplicated} named more than once")
+    names = [h for h in header if h not in ("demo", "t")]
+    cols = [header.index("t"), *(header.index(n) for n in names)]
+    i_demo = header.index("demo")
+    ids: list[str] = []
+    data = np.empty((len(rows) - 1, len(cols)))
+    for r, row in enumerate(rows[1:]):
+        if len(row) != len(header):
+            raise ValueError(f"{path}: line {r + 2} has {len(row)} values, the header {len(header)}")
+        ids.append(row[i_demo].strip())
+        for c, k in enumerate(cols):
+            try:
+                data[r, c] = float(row[k])
+            except ValueError:
+                raise ValueError(f"{path}: line {r + 2}, column {header[k]}: {row[k]!r} is not a number") from None
+    if not ids:
+        raise ValueError(f"{path}: no rows after the header")
+    order: dict[str, list[int]] = {}
+    for r, d in enumerate(ids):
+        order.setdefault(d, []).append(r)
+    blocks = [(d, data[idx, 0], data[idx, 1:], np.asarray(idx) + 2) for d, idx in order.items()]
+    return names, blocks
+
+
 class Demonstrations:
     """A set of demonstrations of one movement.
 
@@ -184,29 +237,24 @@ class Demonstrations:
 
     @classmethod
     def _from_csv(cls, path: Path) -> Demonstrations:
-        try:
-            text = read_bounded(path, "demonstration file", MAX_CSV_BYTES).decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-        rows = list(csv.reader(io.StringIO(text, newline="")))
-        if not rows or rows[0][:2] != ["demo", "t"] or len(rows[0]) < 3:
-            raise ValueError(f"{path}: the first line must be 'demo,t,<joint names>'")
-        names = rows[0][2:]
-        try:
-            data = np.array([[float(x) for x in r] for r in rows[1:]])
-        except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
-        if data.ndim != 2 or data.shape[1] != 2 + len(names):
-            raise ValueError(f"{path}: every row needs {2 + len(names)} values")
-        demos, steps = [], []
-        for d in np.unique(data[:, 0]):
-            block = data[data[:, 0] == d]
-            demos.append(block[:, 2:])
-            steps.extend(np.diff(block[:, 1]))
-        dts = np.asarray(steps)
-        if len(dts) == 0 or dts.min() <= 0 or np.ptp(dts) > 1e-9 * max(1.0, dts.max()):
-            raise ValueError(f"{path}: the column t must advance by one constant dt in every demonstration")
-        return cls(demos, float(dts.mean()), names)
+        names, blocks = read_table(path)
+        ref: float | None = None
+        for d, t, _, lines in blocks:
+            steps = np.diff(t)
+            if len(steps) == 0:
+                continue  # refused below, as a demonstration of one sample
+            ref = float(steps[0]) if ref is None else ref
+            off = np.flatnonzero(~(np.abs(steps - ref) <= 1e-9 * max(1.0, abs(ref))))
+            if not ref > 0 or len(off):
+                i = int(off[0]) if len(off) else 0
+                raise ValueError(
+                    f"{path}: demonstration {d}, line {lines[i + 1]}: t advances by {steps[i]:.6g} s where the first "
+                    f"step is {ref:.6g} s: not sampled at one constant dt. A recording is resampled by "
+                    "reachrl.Recording.from_csv(path).resample() (a task file's [demonstrations] does it)"
+                )
+        if ref is None:
+            raise ValueError(f"{path}: no demonstration has two samples")
+        return cls([q for _, _, q, _ in blocks], ref, names)
 
     @classmethod
     def concatenate(cls, groups: Iterable[Demonstrations]) -> Demonstrations:

@@ -33,9 +33,12 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._arrays import Float
 from ..imitation.demos import Demonstrations
 from ..imitation.gmr import GMR, REG_COVAR
+from ..imitation.recording import Recording, ResampleOptions
 from ..learning.nac_config import NACConfig, RewardKind
 from ..learning.policy_search import MethodConfig
 from ..learning.task import Task
@@ -136,21 +139,109 @@ def _robot(t: Table) -> Robot:
     return robot
 
 
-def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
-    file = t.existing("file", t.path("file"), "demonstration file")
-    if file.suffix not in (".csv", ".npz"):
-        raise t.error("file", f"expected a .csv or .npz file, got {file.name!r}")
+def _demonstration_files(t: Table) -> list[Path]:
+    value = t.raw("file") if t.has("file") else None
+    if isinstance(value, str):
+        names = [value]
+    elif isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+        names = value
+    else:
+        raise t.error("file", f"expected a file name or a list of bags, got {value!r}")
+    paths = [(Path(n) if Path(n).is_absolute() else t.file.parent / n).resolve() for n in names]
+    for p in paths:
+        t.existing("file", p, "demonstration file or bag")
+    return paths
+
+
+def _recording_options(t: Table, default_dt: float) -> ResampleOptions:
+    d = ResampleOptions()
     try:
-        demos = Demonstrations.load(file)
+        return ResampleOptions(
+            dt=t.positive("dt", default_dt),
+            rest_speed=t.positive("rest_speed", d.rest_speed),
+            max_gap=t.positive("max_gap", d.max_gap),
+            max_end_spread=t.positive("max_end_spread", d.max_end_spread),
+        )
+    except ValueError as exc:
+        raise t.error("max_gap", str(exc)) from None
+
+
+def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
+    """The ``[demonstrations]`` table: a CSV of joint angles (used as it is
+    when sampled at one step, else resampled as a recording), a CSV of hand
+    poses (turned into joint angles by IK), an npz, or ROS bags."""
+    from ..recordings import rosbag
+
+    files = _demonstration_files(t)
+    bag = all(rosbag.is_bag(f) or f.is_dir() for f in files)
+    if len(files) > 1 and not bag:
+        raise t.error("file", "a list of files must be ROS bags (one demonstration a bag)")
+    file = files[0]
+    if not bag and file.suffix not in (".csv", ".npz"):
+        raise t.error(
+            "file", f"expected a .csv or .npz file or a ROS bag (.bag, or a folder with metadata.yaml), got {file.name!r}"
+        )
+    for key in ("topic", "pause", "windows"):
+        if t.has(key) and not bag:
+            raise t.error(key, "only for demonstrations from ROS bags")
+    trim_default = True
+    limits = robot.joint_limits
+    try:
+        if bag:
+            topic = t.get("topic", str, rosbag.DEFAULT_TOPIC)
+            windows = t.get("windows", list)
+            if windows is not None and not all(
+                isinstance(w, list) and len(w) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in w)
+                for w in windows
+            ):
+                raise t.error("windows", f"expected a list of [start, end] pairs of seconds, got {windows!r}")
+            opts = _recording_options(t, ResampleOptions().dt)
+            pause = t.positive("pause", rosbag.DEFAULT_PAUSE)
+            rec = rosbag.read_bags(files, topic, robot.joint_names, pause, windows, opts.rest_speed, opts.dt)
+        elif file.suffix == ".npz":
+            demos = Demonstrations.load(file)
+            if sorted(demos.joint_names) != sorted(robot.joint_names):
+                raise t.error(
+                    "file",
+                    f"{file.name} has the joints {demos.joint_names}, but the robot's chain has {robot.joint_names} "
+                    "(name them as the URDF names the joints)",
+                )
+            order = [demos.joint_names.index(n) for n in robot.joint_names]
+            rec = Recording.from_arrays(
+                [np.arange(len(q)) * demos.dt for q in demos.trajectories],
+                [q[:, order] for q in demos.trajectories],
+                robot.joint_names,
+                str(file),
+            )
+        else:
+            from ..recordings import hand_poses
+
+            if hand_poses.is_pose_csv(file):
+                rest = (
+                    t.vector("rest_posture", robot.dof, None, f" (one angle per joint {robot.joint_names})")
+                    if t.has("rest_posture")
+                    else None
+                )
+                rec = hand_poses.joint_recording(robot, hand_poses.read_hand_poses(file), rest=rest)
+            else:
+                rec = Recording.from_csv(file).select(robot.joint_names)
+        step = rec.uniform_step()
+        if step is not None and not bag:
+            trim = t.get("trim", bool, False)
+            opts = _recording_options(t, step)
+            demos = rec.as_demonstrations(limits, opts, trim=trim)
+            dt = opts.dt
+        else:
+            trim = t.get("trim", bool, trim_default)
+            opts = _recording_options(t, ResampleOptions().dt)
+            demos = rec.resample(opts, limits, trim=trim)
+            dt = opts.dt
+    except TaskFileError:
+        raise
     except ValueError as exc:
         raise t.error("file", str(exc)) from None
-    if demos.joint_names != robot.joint_names:
-        raise t.error(
-            "file",
-            f"{file.name} has the joints {demos.joint_names}, but the robot's chain has {robot.joint_names} "
-            "(name the columns as the URDF names the joints, in chain order)",
-        )
-    dt = t.positive("dt", demos.dt)
+    if not bag and t.has("rest_posture") and "rest_posture" not in t.read:
+        raise t.error("rest_posture", "only for demonstrations given as hand poses")
     t.finish()
     return demos, dt
 
@@ -309,7 +400,22 @@ def _jsonable(data: Any) -> Any:
     return data
 
 
-def _input_digests(task_file: Path, urdf: Path, demos: Path, robot: Robot) -> dict[str, str]:
+def input_files(paths: list[Path]) -> list[Path]:
+    """Every file of ``paths``, a folder (a ROS 2 bag, a folder of bags) by its files, sorted."""
+    out: list[Path] = []
+    for p in paths:
+        out.extend(sorted(f for f in p.rglob("*") if f.is_file()) if p.is_dir() else [p])
+    return out
+
+
+def _digest(paths: list[Path]) -> str:
+    h = hashlib.sha256()
+    for f in input_files(paths):
+        h.update(f.name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def _input_digests(task_file: Path, urdf: Path, demos: list[Path], robot: Robot) -> dict[str, str]:
     """SHA-256 of every input's contents, which results are tied to: the
     three files, and the collision geometry as the core tests it (each
     primitive, and each mesh as its hull's vertices), which covers the mesh
@@ -318,7 +424,9 @@ def _input_digests(task_file: Path, urdf: Path, demos: Path, robot: Robot) -> di
     return {
         "task_file": hashlib.sha256(task_file.read_bytes()).hexdigest(),
         "urdf": hashlib.sha256(urdf.read_bytes()).hexdigest(),
-        "demonstrations": hashlib.sha256(demos.read_bytes()).hexdigest(),
+        "demonstrations": hashlib.sha256(demos[0].read_bytes()).hexdigest()
+        if demos[0].is_file() and len(demos) == 1
+        else _digest(demos),
         "collision_geometry": hashlib.sha256(shapes).hexdigest(),
     }
 
@@ -411,7 +519,10 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
     task = Task(basis, start, goal, ds, robot, scene, reward=reward, name=name)
     settings = _jsonable(data)
     settings["robot"]["urdf"] = str(Table(file, "robot", data["robot"]).path("urdf"))
-    settings["demonstrations"]["file"] = str(Table(file, "demonstrations", data["demonstrations"]).path("file"))
+    demo_files = _demonstration_files(Table(file, "demonstrations", data["demonstrations"]))
+    settings["demonstrations"]["file"] = (
+        str(demo_files[0]) if isinstance(data["demonstrations"]["file"], str) else [str(f) for f in demo_files]
+    )
     settings["learning"] = {
         **{f.name: getattr(config, f.name) for f in fields(NACConfig)},
         "learners": learners,
@@ -419,7 +530,7 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
         "seed": seed,
     }
     settings["model"] = {**settings.get("model", {}), "n_components_fitted": model.n_components}
-    settings["inputs"] = _input_digests(file, Path(settings["robot"]["urdf"]), Path(settings["demonstrations"]["file"]), robot)
+    settings["inputs"] = _input_digests(file, Path(settings["robot"]["urdf"]), demo_files, robot)
     if method_settings is not None:
         settings["learning"][method] = {f.name: getattr(method_settings, f.name) for f in fields(method_settings)}
     settings["learning"]["method"] = method

@@ -146,7 +146,15 @@ def _check_outputs(setup: TaskSetup, out: Path, figures: bool) -> None:
     """Refuse to write over an input of the task, or over files of a folder
     that ``reachrl learn`` did not write (it has no settings.json)."""
     names = OUTPUTS + (FIGURES if figures else ())
-    inputs = {Path(p).resolve() for p in (setup.path, setup.settings["robot"]["urdf"], setup.settings["demonstrations"]["file"])}
+    from .load import input_files
+
+    demos = setup.settings["demonstrations"]["file"]
+    named = [
+        setup.path,
+        Path(setup.settings["robot"]["urdf"]),
+        *(Path(d) for d in ([demos] if isinstance(demos, str) else demos)),
+    ]
+    inputs = {p.resolve() for p in input_files(named)}
     for name in names:
         target = (out / name).resolve()
         if target in inputs:

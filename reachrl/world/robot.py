@@ -25,18 +25,21 @@ MAX_URDF_BYTES = 64 << 20
 
 _IK = DEFAULTS["ik"]
 _IKP = DEFAULTS["ik_posture"]
+_IKPOSE = DEFAULTS["ik_pose"]
 
 
 @dataclass(frozen=True)
 class IKResult:
     """Outcome of :meth:`Robot.ik`: the configuration, whether the hand is
-    within tolerance of the target, the remaining Cartesian distance (m) and
-    the iterations used."""
+    within tolerance of the target, the remaining Cartesian distance (m),
+    the iterations used and, for an orientation target, the angle (rad) of
+    the rotation still between the hand's orientation and the target's."""
 
     q: Float
     reached: bool
     residual: float
     iterations: int
+    angle_residual: float | None = None
 
 
 class Robot:
@@ -200,6 +203,11 @@ class Robot:
         """``(n_links, 4, 4)`` world poses of every link of the chain, base first."""
         return self._core.link_poses(self._q(q))
 
+    def hand_pose(self, q: ArrayLike) -> tuple[Float, Float]:
+        """The hand point and the hand frame's orientation as a quaternion
+        ``(x, y, z, w)`` at ``q``."""
+        return quaternion_pose(self.fk(q))
+
     def hand_position(self, q: ArrayLike) -> Float:
         """The hand point at ``q``; ``(M, dof)`` input gives ``(M, 3)``."""
         arr = np.asarray(q, dtype=np.float64)
@@ -218,21 +226,140 @@ class Robot:
         max_iterations: int = _IK["max_iterations"],
         damping: float = _IK["damping"],
         restarts: int = _IK["restarts"],
+        orientation: ArrayLike | None = None,
+        angle_tolerance: float = _IKPOSE["angle_tolerance"],
+        orientation_weight: float = _IKPOSE["orientation_weight"],
+        rest: ArrayLike | None = None,
+        gain: float = _IKPOSE["gain"],
     ) -> IKResult:
-        """Damped least-squares (Levenberg-Marquardt) IK of the hand point to
+        """Damped least-squares (Levenberg-Marquardt) IK of the hand to
         ``target`` from ``q0`` (default: the middle of the limits), within the
-        joint limits. If the solve from ``q0`` stalls, up to ``restarts``
-        deterministic seeds spread over the limits are tried and the best
-        result is returned; ``reached`` tells whether it is within
-        ``tolerance`` (m) of the target."""
+        joint limits.
+
+        Parameters
+        ----------
+        target : (3,) array_like
+            The hand point's position, metres, in the base frame.
+        q0 : (dof,) array_like, optional
+            Where the solve starts.
+        tolerance : float
+            Distance (m) that counts as reached.
+        max_iterations, damping, restarts
+            The solver's budget, its smallest damping ``lambda``, and how many
+            deterministic seeds spread over the limits are tried when the
+            solve from ``q0`` stalls (the best result is returned).
+        orientation : (4,) array_like, optional
+            The hand frame's orientation as a quaternion ``(x, y, z, w)`` (the
+            order of ROS messages). Then position and orientation are solved
+            together on the 6 x dof Jacobian, the orientation error (the
+            rotation vector from the hand's to the target's) weighted by
+            ``orientation_weight`` metres per radian.
+        angle_tolerance : float
+            The orientation error (rad) that counts as reached.
+        orientation_weight : float
+            Metres one radian of orientation error weighs as.
+        rest : (dof,) array_like, optional
+            With an orientation, a posture the solve drifts toward, by the
+            null-space pull ``gain (rest - q)``, among the solutions.
+        gain : float
+
+        Returns
+        -------
+        IKResult
+            ``reached`` tells whether it is within the tolerances.
+        """
         tgt = as_array(target, "target", (3,))
         if q0 is None:
             lim = self.joint_limits
             q0 = np.where(np.isfinite(lim).all(axis=1), lim.mean(axis=1), 0.0)
-        q, reached, residual, iterations = self._core.ik(
-            tuple(tgt), self._q(q0), float(tolerance), int(max_iterations), float(damping), int(restarts)
+        if orientation is None:
+            if rest is not None:
+                raise ValueError("rest needs an orientation target; for a position, use ik_posture")
+            q, reached, residual, iterations = self._core.ik(
+                tuple(tgt), self._q(q0), float(tolerance), int(max_iterations), float(damping), int(restarts)
+            )
+            return IKResult(q, bool(reached), float(residual), int(iterations))
+        quat = as_array(orientation, "orientation", (4,))
+        q, reached, residual, angle, iterations = self._core.ik_pose(
+            (float(tgt[0]), float(tgt[1]), float(tgt[2])),
+            (float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])),
+            self._q(q0),
+            None if rest is None else self._q(rest),
+            float(tolerance),
+            float(angle_tolerance),
+            float(orientation_weight),
+            float(gain),
+            int(max_iterations),
+            float(damping),
+            int(restarts),
         )
-        return IKResult(q, bool(reached), float(residual), int(iterations))
+        return IKResult(q, bool(reached), float(residual), int(iterations), float(angle))
+
+    def ik_path(
+        self,
+        positions: ArrayLike,
+        orientations: ArrayLike | None = None,
+        q0: ArrayLike | None = None,
+        rest: ArrayLike | None = None,
+        max_jump: float = 0.5,
+        **options: Any,
+    ) -> Float:
+        """Joint angles that follow a hand path, sample by sample.
+
+        The first sample is solved from ``q0`` (with the restarts of
+        :meth:`ik`), every later one from the previous solution without
+        restarts, so that the joints move continuously on one branch.
+
+        Parameters
+        ----------
+        positions : (n, 3) array_like
+            The hand point along the path, metres.
+        orientations : (n, 4) array_like, optional
+            The hand frame's quaternions ``(x, y, z, w)``; without them only
+            the position is followed (with ``rest``: by :meth:`ik_posture`).
+        q0, rest : (dof,) array_like, optional
+            The first solve's start, and the posture the redundancy settles toward.
+        max_jump : float
+            The largest change (rad or m) of a joint between two samples: a
+            larger one means the solution flipped to another branch.
+        **options
+            Passed to :meth:`ik` (tolerance, angle_tolerance, ...).
+
+        Returns
+        -------
+        (n, dof) ndarray
+
+        Raises
+        ------
+        ValueError
+            Naming the sample the arm cannot reach, or where it would jump.
+        """
+        p = as_array(positions, "positions", (None, 3))
+        quats = None if orientations is None else as_array(orientations, "orientations", (len(p), 4))
+        out = np.empty((len(p), self.dof))
+        q = None if q0 is None else self._q(q0)
+        for i in range(len(p)):
+            more = {} if i == 0 else {"restarts": 0}
+            if quats is None and rest is not None:
+                seed = q if q is not None else self._q(rest)
+                res = self.ik_posture(p[i], seed, rest, **{k: v for k, v in options.items() if k != "restarts"})
+            else:
+                res = self.ik(p[i], q, orientation=None if quats is None else quats[i], rest=rest, **{**options, **more})
+            if not res.reached:
+                angle = "" if res.angle_residual is None else f", {res.angle_residual:.3g} rad in orientation"
+                raise ValueError(
+                    f"sample {i}: the hand cannot reach {p[i].tolist()}"
+                    + ("" if quats is None else f" with orientation {quats[i].tolist()}")
+                    + f" ({1000 * res.residual:.3g} mm away{angle})"
+                )
+            if i and np.abs(res.q - out[i - 1]).max() > max_jump:
+                j = int(np.argmax(np.abs(res.q - out[i - 1])))
+                raise ValueError(
+                    f"sample {i}: joint {self.joint_names[j]} would jump by {res.q[j] - out[i - 1, j]:.3g} "
+                    f"(more than max_jump = {max_jump}): the path leaves the arm's branch (a singularity or a limit)"
+                )
+            out[i] = q = res.q
+        return out
 
     def ik_posture(
         self,
@@ -279,6 +406,16 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
+
+
+def quaternion_pose(pose: ArrayLike) -> tuple[Float, Float]:
+    """A 4 x 4 homogeneous pose as its translation and its rotation's unit
+    quaternion ``(x, y, z, w)``, ``w >= 0`` (SciPy's conversion)."""
+    from scipy.spatial.transform import Rotation
+
+    T = np.asarray(pose, dtype=float)
+    q = Rotation.from_matrix(T[:3, :3]).as_quat()
+    return T[:3, 3].copy(), q if q[3] >= 0 else -q
 
 
 def _scene(scene: Scene) -> _core.Scene:

@@ -261,11 +261,11 @@ impl Chain {
     }
 }
 
-const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+pub(super) const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
 
 /// The van der Corput radical inverse of `k` in `base`: a low-discrepancy
 /// sequence in [0, 1) for deterministic IK restarts.
-fn radical_inverse(mut k: usize, base: usize) -> f64 {
+pub(super) fn radical_inverse(mut k: usize, base: usize) -> f64 {
     let (mut inv, mut f) = (0.0, 1.0 / base as f64);
     while k > 0 {
         inv += (k % base) as f64 * f;

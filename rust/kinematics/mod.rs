@@ -9,10 +9,12 @@
 mod chain;
 mod ik;
 mod mesh;
+mod pose_ik;
 mod urdf;
 
 pub use chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive, MIN_SIZE};
 pub use ik::{IkOptions, IkResult, PostureOptions};
+pub use pose_ik::{PoseIkResult, PoseOptions};
 pub use urdf::ChainSpec;
 
 /// The HOAP-3 right arm of the paper's experiments, shipped in the crate.

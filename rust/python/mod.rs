@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::ds::{Contact, DsParams, Mode};
-use crate::kinematics::{IkOptions, PostureOptions};
+use crate::kinematics::{IkOptions, PoseOptions, PostureOptions};
 use crate::nac::{CriticKind, Exploration, LearnMode, NacConfig, Reward, StepRule, Stop};
 use crate::options::{Choice, RewardKind};
 use crate::Error;
@@ -137,6 +137,12 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     ikp.del_item("restarts")?;
     ikp.set_item("gain", posture.gain)?;
     out.set_item("ik_posture", ikp)?;
+    let pose = PoseOptions::default();
+    let ikpose = ik_dict(&pose.solver)?;
+    ikpose.set_item("angle_tolerance", pose.angle_tolerance)?;
+    ikpose.set_item("orientation_weight", pose.orientation_weight)?;
+    ikpose.set_item("gain", pose.gain)?;
+    out.set_item("ik_pose", ikpose)?;
 
     let reward = PyDict::new(py);
     for (name, kind) in RewardKind::OPTIONS {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use super::{matrix, slice, slice2, to_py};
 use crate::collision::{Arm, Body, Scene};
 use crate::kinematics::{
-    Chain, ChainSpec, IkOptions, IkResult, PostureOptions, Primitive, HOAP3_URDF,
+    Chain, ChainSpec, IkOptions, IkResult, PoseOptions, PostureOptions, Primitive, HOAP3_URDF,
 };
 use crate::Error;
 
@@ -281,6 +281,66 @@ impl PyRobot {
         ik_tuple(py, sol)
     }
 
+    /// IK of the hand frame to a position and an orientation (quaternion
+    /// x, y, z, w): (q, reached, residual, angle_residual, iterations).
+    #[pyo3(signature = (position, orientation, q0, rest, tolerance, angle_tolerance, orientation_weight, gain, max_iterations, damping, restarts))]
+    // The arguments are the Python call's.
+    #[allow(clippy::too_many_arguments)]
+    fn ik_pose<'py>(
+        &self,
+        py: Python<'py>,
+        position: [f64; 3],
+        orientation: [f64; 4],
+        q0: PyReadonlyArray1<'py, f64>,
+        rest: Option<PyReadonlyArray1<'py, f64>>,
+        tolerance: f64,
+        angle_tolerance: f64,
+        orientation_weight: f64,
+        gain: f64,
+        max_iterations: usize,
+        damping: f64,
+        restarts: usize,
+    ) -> PyResult<PoseTuple<'py>> {
+        let [x, y, z, w] = orientation;
+        let norm = (x * x + y * y + z * z + w * w).sqrt();
+        if !(norm.is_finite() && norm > 1e-9) {
+            return Err(PyValueError::new_err(format!(
+                "orientation must be a quaternion (x, y, z, w) of non-zero finite length, got {orientation:?}"
+            )));
+        }
+        let target = Isometry3::from_parts(
+            Translation3::from(Vector3::from(position)),
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+        );
+        let opts = PoseOptions {
+            solver: IkOptions {
+                tolerance,
+                max_iterations,
+                damping,
+                restarts,
+            },
+            angle_tolerance,
+            orientation_weight,
+            gain,
+        };
+        let rest = match &rest {
+            Some(r) => Some(slice("rest", r)?),
+            None => None,
+        };
+        let sol = self
+            .arm
+            .chain
+            .ik_pose(&target, self.q(&q0)?, rest, &opts)
+            .map_err(to_py)?;
+        Ok((
+            PyArray1::from_vec(py, sol.q),
+            sol.reached,
+            sol.residual,
+            sol.angle_residual,
+            sol.iterations,
+        ))
+    }
+
     /// Whether each configuration (M, dof) touches an obstacle of the scene.
     fn in_collision<'py>(
         &self,
@@ -394,6 +454,9 @@ impl PyScene {
         self.scene.in_forbidden(&point.into())
     }
 }
+
+/// What `ik_pose` returns to Python: (q, reached, residual, angle_residual, iterations).
+type PoseTuple<'py> = (Bound<'py, PyArray1<f64>>, bool, f64, f64, usize);
 
 fn ik_tuple(
     py: Python<'_>,

@@ -1,0 +1,2 @@
+"""What leaves reachrl for a robot's controller: the learned movement as a
+``trajectory_msgs/JointTrajectory`` (:mod:`.joint_trajectory`)."""
