@@ -13,8 +13,10 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .imitation import GMR, Demonstrations, ModulationBasis
+    from .controllers import JointTrajectory
+    from .imitation import GMR, Demonstrations, ModulationBasis, Recording, ResampleOptions
     from .learning import Interrupted, LearningResult, NACConfig, Task, learn, learn_many
+    from .recordings import joint_recording, read_bags, read_hand_poses
     from .taskfile import TaskFileError, TaskSetup, load_task
     from .world import (
         Box,
@@ -33,7 +35,9 @@ if TYPE_CHECKING:
 
 #: Public name -> the subpackage that exports it.
 _HOME = {
-    **dict.fromkeys(["Demonstrations", "GMR", "ModulationBasis"], "imitation"),
+    **dict.fromkeys(["Demonstrations", "GMR", "ModulationBasis", "Recording", "ResampleOptions"], "imitation"),
+    **dict.fromkeys(["joint_recording", "read_bags", "read_hand_poses"], "recordings"),
+    "JointTrajectory": "controllers",
     **dict.fromkeys(["Interrupted", "LearningResult", "NACConfig", "Task", "learn", "learn_many"], "learning"),
     **dict.fromkeys(["TaskFileError", "TaskSetup", "load_task"], "taskfile"),
     **dict.fromkeys(
@@ -52,9 +56,12 @@ __all__ = [
     "GMR",
     "IKResult",
     "Interrupted",
+    "JointTrajectory",
     "LearningResult",
     "ModulationBasis",
     "NACConfig",
+    "Recording",
+    "ResampleOptions",
     "Robot",
     "Scene",
     "Sphere",
@@ -65,9 +72,12 @@ __all__ = [
     "URDFError",
     "gamma",
     "joint_limit_factor",
+    "joint_recording",
     "learn",
     "learn_many",
     "load_task",
+    "read_bags",
+    "read_hand_poses",
 ]
 __version__ = "0.1.0"
 

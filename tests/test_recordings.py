@@ -20,7 +20,7 @@ from reachrl.taskfile.load import TaskFileError, load_task
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples" / "tasks"
 sys.path.insert(0, str(EXAMPLES))
-from make_teach_bag import JITTER, REST, session, write_joint_states  # noqa: E402
+from make_teach_bag import REST, session, write_joint_states  # noqa: E402
 
 DEMOS = Demonstrations.load(EXAMPLES / "arm7_demos.csv")
 #: Resampled recordings agree with the clean data to the jitter times the
@@ -302,3 +302,53 @@ def test_exported_yaml_and_bags_read_back_with_rosbags_to_the_same_numbers(tmp_p
         assert [p.time_from_start.sec * 10**9 + p.time_from_start.nanosec for p in m.points] == [round(x * 1e9) for x in t]
         with pytest.raises(FileExistsError):
             jt.to_bag(bag)
+
+
+def test_the_commands_go_from_a_bag_to_an_exported_trajectory(tmp_path, capsys):
+    """The worked example: a bag, demos inspect and import, learn, export."""
+    import shutil
+
+    from ruamel.yaml import YAML
+
+    from reachrl.cli import main
+
+    times, q = session(DEMOS.trajectories, DEMOS.dt)
+    write_joint_states(tmp_path / "teach.bag", times, q, DEMOS.joint_names)
+    text = (EXAMPLES / "teach.toml").read_text().replace('"../../urdf', f'"{ROOT}/urdf')
+    text = text.replace("learners = 8", "learners = 2")
+    (tmp_path / "teach.toml").write_text(text)
+    assert main(["demos", "inspect", str(tmp_path / "teach.toml"), "--out", str(tmp_path / "insp")]) == 0
+    out = capsys.readouterr().out
+    assert "8 demonstration(s) of 7 joints (a1, a2, a3, a4, a5, a6, a7)" in out and "resampled to dt = 0.02 s" in out
+    assert (tmp_path / "insp" / "demonstrations.png").is_file()
+    assert (
+        main(
+            [
+                "demos",
+                "import",
+                str(tmp_path / "teach.bag"),
+                "--joints",
+                ",".join(DEMOS.joint_names),
+                "--out",
+                str(tmp_path / "d.csv"),
+            ]
+        )
+        == 0
+    )
+    imported = Recording.from_csv(tmp_path / "d.csv")
+    assert len(imported) == 8 and imported.joint_names == DEMOS.joint_names
+    assert_same(imported.resample(), clean_recording().resample())
+    assert main(["demos", "import", str(tmp_path / "teach.bag"), "--out", str(tmp_path / "d.csv")]) == 2
+    assert "d.csv exists; choose another --out" in capsys.readouterr().err
+    assert main(["learn", str(tmp_path / "teach.toml"), "--out", str(tmp_path / "L"), "--no-progress", "--no-figures"]) == 0
+    assert main(["export", str(tmp_path / "L"), "--format", "yaml"]) == 0
+    msg = YAML(typ="safe").load((tmp_path / "L" / "trajectory.yaml").read_text())
+    learned = JointTrajectory.load(tmp_path / "L")
+    assert msg["joint_names"] == DEMOS.joint_names
+    np.testing.assert_array_equal(np.array([p["positions"] for p in msg["points"]]), learned.positions)
+    assert main(["export", str(tmp_path / "L"), "--format", "bag"]) == 0
+    assert (tmp_path / "L" / "trajectory_bag" / "metadata.yaml").is_file()
+    assert main(["export", str(tmp_path / "L"), "--format", "csv"]) == 0
+    header = (tmp_path / "L" / "trajectory_full.csv").read_text().split("\n", 1)[0]
+    assert header.endswith("a7_acceleration")
+    shutil.rmtree(tmp_path / "L")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..paper.catalogue import EXPERIMENT_TASKS
-from . import paper_commands, task_commands
+from . import paper_commands, recording_commands, task_commands
 
 DESCRIPTION = """\
 reachrl: improve demonstrated robot reaching movements by reinforcement
@@ -14,6 +14,9 @@ learning (Guenter, Hersch, Calinon & Billard 2007), on any URDF arm.
   reachrl check TASK.toml  is a task file valid; is its movement blocked?
   reachrl learn TASK.toml  learn a way around the obstacles: a trajectory CSV
   reachrl view DIR         the arm in 3D, animated, in an HTML page
+  reachrl demos inspect X  what recorded demonstrations hold (CSV, bag, task file)
+  reachrl demos import BAG a ROS bag's joint states as a demonstration CSV
+  reachrl export DIR       the learned movement for a controller (YAML, bag, CSV)
   reachrl demo box         one learner on the paper's box task, in seconds
   reachrl experiment fig7  a figure of the paper's section 3 (see below)
   reachrl report DIR       the result tables from experiment summaries
@@ -152,6 +155,75 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("result", metavar="RESULT", help="a result .npz file or a results folder")
     view.add_argument("--out", metavar="FILE.html", help="where the page goes (default: view.html beside RESULT)")
     view.set_defaults(func=task_commands.view)
+
+    demos = sub.add_parser(
+        "demos",
+        help="look at recorded demonstrations, or import them from a ROS bag",
+        description="Inspect recorded demonstrations before learning from them, or import a ROS bag's joint states.",
+        formatter_class=_Formatter,
+    )
+    demos_sub = demos.add_subparsers(dest="demos_command", required=True, metavar="inspect|import")
+    ins = demos_sub.add_parser(
+        "inspect",
+        help="per demonstration: duration, rate, jitter, resampling, joint ranges, peak velocities and accelerations",
+        description=(
+            "Read demonstrations as a task file would (SOURCE: a task file, whose [demonstrations] settings and robot "
+            "are used; a demonstration CSV; a ROS bag, a ROS 2 bag folder or a folder of bags) and report, per "
+            "demonstration, its duration, sampling rate and jitter, how it is made uniform, its joints' ranges and "
+            "peak velocities and accelerations; write demonstrations.json and a figure of the joint curves (and, "
+            "from a task file, the hand paths) to --out."
+        ),
+        formatter_class=_Formatter,
+    )
+    ins.add_argument("source", metavar="SOURCE", help="TASK.toml, demos.csv, teach.bag or a ROS 2 bag folder")
+    ins.add_argument("--topic", default="/joint_states", help="a bag's sensor_msgs/JointState topic (default /joint_states)")
+    ins.add_argument(
+        "--pause", type=float, default=1.0, help="seconds of rest or silence between two demonstrations of a bag (default 1)"
+    )
+    ins.add_argument("--dt", type=float, help="resample to this step, s (default: a CSV at one step as it is, else 0.02)")
+    ins.add_argument("--out", metavar="DIR", help="where the report and figure go (default ./results/demos)")
+    ins.add_argument("--no-figures", action="store_true", help="skip the figure")
+    ins.set_defaults(func=recording_commands.inspect)
+    imp = demos_sub.add_parser(
+        "import",
+        help="a ROS bag's sensor_msgs/JointState messages as a demonstration CSV",
+        description=(
+            "Read the JointState messages of --topic from a ROS 1 bag, a ROS 2 bag folder, or a folder of bags (one "
+            "demonstration a bag), split one bag at its pauses or --windows, and write them with their time stamps "
+            "(header stamps, else receive times) as a CSV of columns demo, t, and one per joint, ready for a task "
+            "file's [demonstrations] file (which resamples it)."
+        ),
+        formatter_class=_Formatter,
+    )
+    imp.add_argument("bag", metavar="BAG", help="teach.bag, a ROS 2 bag folder, or a folder of bags")
+    imp.add_argument("--topic", default="/joint_states", help="the JointState topic (default /joint_states)")
+    imp.add_argument("--joints", metavar="A,B,...", help="the joints to keep, in this order (default: the first message's)")
+    imp.add_argument("--pause", type=float, default=1.0, help="seconds of rest or silence between demonstrations (default 1)")
+    imp.add_argument("--windows", metavar="T0:T1,...", help="demonstrations as time windows, s from the bag's first message")
+    imp.add_argument("--out", metavar="FILE.csv", required=True, help="the CSV to write")
+    imp.add_argument("--force", action="store_true", help="replace --out if it exists")
+    imp.set_defaults(func=recording_commands.import_bag)
+
+    exp_traj = sub.add_parser(
+        "export",
+        help="the learned movement as a trajectory_msgs/JointTrajectory (YAML or bag) or CSV with accelerations",
+        description=(
+            "Read the trajectory reachrl learn wrote (RESULT: its --out folder or trajectory.csv) and write it for a "
+            "controller: yaml, the JointTrajectory message as ros2 topic pub reads it; bag, that message in a new "
+            "ROS 2 bag folder (or a ROS 1 bag when --out ends in .bag); csv, t and each joint's position, velocity "
+            "and acceleration. Accelerations are the velocities' differences. Joint names are the URDF's."
+        ),
+        formatter_class=_Formatter,
+    )
+    exp_traj.add_argument("result", metavar="RESULT", help="a reachrl learn results folder, or its trajectory.csv")
+    exp_traj.add_argument("--format", choices=["csv", "yaml", "bag"], default="yaml", help="csv, yaml or bag (default yaml)")
+    exp_traj.add_argument(
+        "--out",
+        metavar="PATH",
+        help="where it goes (default: trajectory.yaml, trajectory_bag or trajectory_full.csv beside RESULT)",
+    )
+    exp_traj.add_argument("--topic", help="the bag's topic (default /joint_trajectory_controller/joint_trajectory)")
+    exp_traj.set_defaults(func=recording_commands.export)
 
     rep = sub.add_parser(
         "report",

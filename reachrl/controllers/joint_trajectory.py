@@ -121,7 +121,7 @@ class JointTrajectory:
         """Write the message as YAML (lists of numbers on one line each), atomically."""
         from ruamel.yaml import YAML
 
-        yaml = YAML(typ="safe")
+        yaml = YAML()  # keeps the fields in the message definition's order
         yaml.default_flow_style = None  # block mappings, flow lists of numbers
         yaml.width = 4096
         buf = io.StringIO()

@@ -166,7 +166,29 @@ def _recording_options(t: Table, default_dt: float) -> ResampleOptions:
         raise t.error("max_gap", str(exc)) from None
 
 
-def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
+@dataclass(frozen=True)
+class DemoSource:
+    """Where a task's demonstrations came from and how they were made uniform.
+
+    Attributes
+    ----------
+    recording : Recording
+        As read (joint space; hand poses already through IK).
+    demonstrations : Demonstrations
+        As the model is fitted on.
+    dt : float
+        The reproduction's step.
+    how : str
+        In words: used as they are, or resampled (and trimmed).
+    """
+
+    recording: Recording
+    demonstrations: Demonstrations
+    dt: float
+    how: str
+
+
+def _demonstrations(t: Table, robot: Robot) -> DemoSource:
     """The ``[demonstrations]`` table: a CSV of joint angles (used as it is
     when sampled at one step, else resampled as a recording), a CSV of hand
     poses (turned into joint angles by IK), an npz, or ROS bags."""
@@ -231,11 +253,17 @@ def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
             opts = _recording_options(t, step)
             demos = rec.as_demonstrations(limits, opts, trim=trim)
             dt = opts.dt
+            how = f"used as recorded (one step of {step:.6g} s)" + (
+                f", rest trimmed (fastest joint below {opts.rest_speed} rad/s)" if trim else ""
+            )
         else:
             trim = t.get("trim", bool, trim_default)
             opts = _recording_options(t, ResampleOptions().dt)
             demos = rec.resample(opts, limits, trim=trim)
             dt = opts.dt
+            how = f"resampled to dt = {opts.dt} s (positions interpolated linearly)" + (
+                f", rest trimmed (fastest joint below {opts.rest_speed} rad/s)" if trim else ""
+            )
     except TaskFileError:
         raise
     except ValueError as exc:
@@ -243,7 +271,23 @@ def _demonstrations(t: Table, robot: Robot) -> tuple[Demonstrations, float]:
     if not bag and t.has("rest_posture") and "rest_posture" not in t.read:
         raise t.error("rest_posture", "only for demonstrations given as hand poses")
     t.finish()
-    return demos, dt
+    return DemoSource(rec, demos, dt, how)
+
+
+def load_demonstrations(path: str | os.PathLike[str]) -> tuple[Robot, DemoSource]:
+    """A task file's robot and demonstrations only (``reachrl demos inspect``).
+
+    Raises
+    ------
+    TaskFileError
+    """
+    data = read_toml(path, "task file", TaskFileError)
+    file = Path(path).resolve()
+    for required in ("robot", "demonstrations"):
+        if required not in data:
+            raise TaskFileError(f"{file}: missing table [{required}]")
+    robot = _robot(Table(file, "robot", data["robot"]))
+    return robot, _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
 
 
 def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
@@ -460,7 +504,8 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
             raise TaskFileError(f"{file}: missing table [{required}]")
 
     robot = _robot(Table(file, "robot", data["robot"]))
-    demos, dt = _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
+    source = _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
+    demos, dt = source.demonstrations, source.dt
     task_t = Table(file, "task", data.get("task", {}))
     duration = task_t.positive("duration", demos.mean_duration)
     ds_t = Table(file, "ds", data.get("ds", {}))
