@@ -352,3 +352,36 @@ def test_the_commands_go_from_a_bag_to_an_exported_trajectory(tmp_path, capsys):
     header = (tmp_path / "L" / "trajectory_full.csv").read_text().split("\n", 1)[0]
     assert header.endswith("a7_acceleration")
     shutil.rmtree(tmp_path / "L")
+
+
+def test_task_start_and_goal_as_hand_poses(tmp_path, arm):
+    q_goal = DEMOS.mean_goal()
+    p, quat = arm.hand_pose(q_goal)
+    pose = f"{{ position = [{', '.join(map(repr, map(float, p)))}], orientation = [{', '.join(map(repr, map(float, quat)))}] }}"
+    path = task_file(tmp_path, 'file = "arm7_demos.csv"'.replace("arm7_demos.csv", str(EXAMPLES / "arm7_demos.csv")))
+    path.write_text(path.read_text().replace('goal = "demonstrations"', f"goal = {pose}"))
+    setup = load_task(path)
+    got_p, got_q = arm.hand_pose(setup.task.goal)
+    assert np.linalg.norm(got_p - p) < 2e-5 and 2 * np.arccos(min(1.0, abs(float(got_q @ quat)))) < 1e-4
+    path.write_text(path.read_text().replace(f"goal = {pose}", "goal = { position = [3.0, 0.0, 0.0] }"))
+    with pytest.raises(TaskFileError, match=r"\[task\] goal: the hand cannot reach that pose"):
+        load_task(path)
+    path.write_text(path.read_text().replace("goal = { position = [3.0, 0.0, 0.0] }", "goal = { place = [0.5, 0.0, 0.3] }"))
+    with pytest.raises(TaskFileError, match=r"\[task\] goal position: missing"):
+        load_task(path)
+
+
+def test_task_files_take_a_list_and_a_folder_of_bags(tmp_path):
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    for i, q in enumerate(DEMOS.trajectories):
+        times, values = session([q], DEMOS.dt, seed=i)
+        write_joint_states(folder / f"demo_{i}.bag", times, values, DEMOS.joint_names)
+    a = load_task(task_file(tmp_path, f'file = "{folder}"'))
+    names = ", ".join(f'"{folder / f"demo_{i}.bag"}"' for i in range(len(DEMOS)))
+    b = load_task(task_file(tmp_path, f"file = [{names}]"))
+    assert_same(a.demonstrations, b.demonstrations, tol=0.0)
+    assert len(a.demonstrations) == len(DEMOS)
+    assert a.settings["inputs"]["demonstrations"] == b.settings["inputs"]["demonstrations"]
+    with pytest.raises(TaskFileError, match=r"\[demonstrations\] file: a list of files must be ROS bags"):
+        load_task(task_file(tmp_path, f'file = ["{EXAMPLES / "arm7_demos.csv"}", "{EXAMPLES / "arm7_demos.csv"}"]'))

@@ -4,11 +4,15 @@ to the file. ::
 
     [robot]              # urdf; base_link, tip_link, tip_offset, package_dirs,
                          # ignore_meshes, self_collision
-    [demonstrations]     # file: CSV (columns demo, t, one per joint, named as
-                         # in the URDF) or npz; dt: the reproduction's step
+    [demonstrations]     # file: CSV (columns demo, t, one per joint named as in
+                         # the URDF, any order; or x, y, z[, qx, qy, qz, qw] hand
+                         # poses), npz, a ROS bag, a ROS 2 bag folder, a folder
+                         # or list of bags; topic, pause, windows (bags); dt;
+                         # trim, rest_speed, max_gap, max_end_spread; rest_posture
     [model]              # n_components (an int, or "bic" with bic_range),
                          # reg_covar, init, seed
-    [task]               # start, goal: joint vectors or "demonstrations";
+    [task]               # start, goal: joint vectors, "demonstrations", or hand
+                         # poses { position = [...], orientation = [qx, qy, qz, qw] };
                          # reward = "reach" | "forbidden"; duration; name
     [ds]                 # alpha, beta, contact
     [[scene.obstacles]]  # type = "box" | "sphere" | "cylinder" | "capsule";
@@ -334,7 +338,14 @@ def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
 def _configuration(t: Table, key: str, robot: Robot, demos: Demonstrations, mean: Float) -> Float:
     value = t.raw(key) if t.has(key) else "demonstrations"
     from_demos = value == "demonstrations"
-    q = mean if from_demos else t.vector(key, robot.dof, what=f' (one angle per joint {robot.joint_names}) or "demonstrations"')
+    if isinstance(value, dict):
+        q = _hand_pose_configuration(t, key, robot, value, mean)
+    else:
+        q = (
+            mean
+            if from_demos
+            else t.vector(key, robot.dof, what=f' (one angle per joint {robot.joint_names}) or "demonstrations"')
+        )
     lim = robot.joint_limits
     outside = [
         f"{n} = {v:.4g} not in [{lo:.4g}, {hi:.4g}]" for n, v, (lo, hi) in zip(robot.joint_names, q, lim) if not lo <= v <= hi
@@ -343,6 +354,25 @@ def _configuration(t: Table, key: str, robot: Robot, demos: Demonstrations, mean
         where = "the demonstrations' mean " + ("start" if key == "start" else "goal") if from_demos else "the value given"
         raise t.error(key, f"{where} has joint(s) outside their URDF limits: {', '.join(outside)}")
     return q
+
+
+def _hand_pose_configuration(t: Table, key: str, robot: Robot, value: dict[str, Any], mean: Float) -> Float:
+    """``{ position = [x, y, z], orientation = [qx, qy, qz, qw] }``: the
+    joint angles that put the hand there, by IK from the demonstrations'
+    mean posture, the redundancy settled toward it."""
+    pose = Table(t.file, "task", value, label=f"[task] {key}")
+    p = pose.vector("position", 3, what=" (the hand point, metres, in the base frame)")
+    o = pose.vector("orientation", 4, None, " (a quaternion x, y, z, w)") if pose.has("orientation") else None
+    pose.finish()
+    if o is not None and abs(float(np.linalg.norm(o)) - 1.0) > 1e-3:
+        raise t.error(key, f"orientation {o.tolist()} is not a unit quaternion (length {np.linalg.norm(o):.6g})")
+    lim = robot.joint_limits
+    seed = np.clip(mean, lim[:, 0], lim[:, 1])
+    res = robot.ik(p, seed, orientation=o, rest=seed) if o is not None else robot.ik_posture(p, seed, seed)
+    if not res.reached:
+        angle = "" if res.angle_residual is None else f", {res.angle_residual:.3g} rad in orientation"
+        raise t.error(key, f"the hand cannot reach that pose (best {1000 * res.residual:.3g} mm away{angle})")
+    return res.q
 
 
 def _shape(file: Path, group: str, i: int, data: Any) -> Shape:
