@@ -285,6 +285,12 @@ def test_exported_yaml_and_bags_read_back_with_rosbags_to_the_same_numbers(tmp_p
     jt = JointTrajectory.from_samples(DEMOS.joint_names, t, q, np.gradient(q, DEMOS.dt, axis=0))
     msg = YAML(typ="safe").load(jt.to_yaml(tmp_path / "t.yaml").read_text())
     assert msg["joint_names"] == DEMOS.joint_names and len(msg["points"]) == len(q)
+    # the YAML's fields are the message definition's: rosbags builds and serialises it
+    from reachrl.controllers.joint_trajectory import MSGTYPE, _build
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    again = store.deserialize_cdr(store.serialize_cdr(_build(store, msg), MSGTYPE), MSGTYPE)
+    np.testing.assert_array_equal(np.array([p.positions for p in again.points]), q)
     for k, p in enumerate(msg["points"]):
         assert p["positions"] == list(q[k]) and p["accelerations"] == list(jt.accelerations[k])
         assert p["time_from_start"]["sec"] * 10**9 + p["time_from_start"]["nanosec"] == round(t[k] * 1e9)
