@@ -178,3 +178,46 @@ def test_a_third_party_seven_joint_arm_learns_a_clear_path_with_the_defaults():
         q = r.ds_trajectory.positions
         assert not r.ds_trajectory.blocked.any()
         assert (np.asarray(task.robot.distance(q, task.scene)) > 0).all()
+
+
+def test_the_whole_panda_is_tested_fingers_included_as_pybullet_says():
+    """The fingers hang off panda_hand by their own joints: held open at
+    0.04 m (the second mimics the first), they are tested where pybullet
+    puts them, and a wall at finger height touches them."""
+    held = {"panda_finger_joint1": 0.04}
+    robot = Robot.from_urdf(DATA / "franka_panda/panda.urdf", tip_link="panda_grasptarget", fixed_joints=held)
+    assert [a[0] for a in robot.attached_links] == ["panda_leftfinger", "panda_rightfinger"]
+    assert robot.attached_links[1][2] == {"panda_finger_joint2": 0.04}  # the mimic joint follows
+    assert robot.base_links == ["panda_link0"]
+    cid = pb.connect(pb.DIRECT)
+    try:
+        body = pb.loadURDF(str(DATA / "franka_panda/panda.urdf"), useFixedBase=True, physicsClientId=cid)
+        infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(pb.getNumJoints(body, physicsClientId=cid))]
+        joint_index = {i[1].decode(): i[0] for i in infos}
+        fingers = [i[0] for i in infos if i[12].decode().endswith("finger")]
+        for name in ("panda_finger_joint1", "panda_finger_joint2"):
+            pb.resetJointState(body, joint_index[name], 0.04, physicsClientId=cid)
+        rng = np.random.default_rng(3)
+        lim = np.clip(robot.joint_limits, -np.pi, np.pi)
+        checked = blocked_by_fingers = 0
+        for _ in range(200):
+            q = rng.uniform(lim[:, 0], lim[:, 1])
+            for name, v in zip(robot.joint_names, q, strict=True):
+                pb.resetJointState(body, joint_index[name], v, physicsClientId=cid)
+            tip = robot.hand_position(q)
+            centre, half = tip + rng.uniform(-0.08, 0.08, 3), rng.uniform(0.005, 0.03, 3)
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=cid)
+            box = pb.createMultiBody(0, shape, basePosition=centre.tolist(), physicsClientId=cid)
+            near = [p[8] for f in fingers for p in pb.getClosestPoints(body, box, 1.0, linkIndexA=f, physicsClientId=cid)]
+            pb.removeBody(box, physicsClientId=cid)
+            theirs = min(near, default=1.0)
+            if abs(theirs) <= 0.005:
+                continue
+            checked += 1
+            scene = Scene([Box(centre, 2 * half)])
+            touching = {link for link, _ in robot.touches(q, scene)}
+            assert bool(touching & {"panda_leftfinger", "panda_rightfinger"}) == (theirs < 0), (q, centre, theirs, touching)
+            blocked_by_fingers += theirs < 0
+        assert checked > 100 and blocked_by_fingers > 10
+    finally:
+        pb.disconnect(cid)

@@ -111,6 +111,21 @@ def test_learn_resumes_and_refuses_other_settings(tmp_path):
         ('reward = "reach"', 'reward = "forbidden"', r"\[task\] reward: 'forbidden' needs \[\[scene.forbidden\]\]"),
         ("learners = 8", "learners = 0", r"\[learning\] learners: expected an integer from 1"),
         ("tip_offset = [0.0, 0.0, 0.10]", "tip_offset = [0.0, nan, 0.10]", r"\[robot\] tip_offset: expected a list of 3"),
+        (
+            "self_collision = true",
+            'self_collision = true\nfixed_joints = { a1 = "open" }',
+            r"\[robot\] fixed_joints: expected a table",
+        ),
+        (
+            "self_collision = true",
+            "self_collision = true\nfixed_joints = { a1 = 0.1 }",
+            r"\[robot\] urdf: fixed_joints names .a1., a joint of the chain",
+        ),
+        (
+            "self_collision = true",
+            "self_collision = true\nfixed_joints = { grip = 0.1 }",
+            r"\[robot\] urdf: fixed_joints names .grip., which is not a joint",
+        ),
     ],
 )
 def test_broken_task_files_are_refused_with_the_key_named(tmp_path, capsys, old, new, message):

@@ -23,8 +23,16 @@ def check(args: argparse.Namespace) -> int:
         f"  robot         {robot.name}: {robot.dof} joints ({', '.join(robot.joint_names)}), "
         f"{len(robot.collision_links)} links collision-tested, self-collision {'on' if robot.self_collision else 'off'}"
     )
-    if robot.ignored_mesh_links:
-        print(f"                mesh geometry ignored on {robot.ignored_mesh_links}")
+    print(f"                tested: {', '.join(robot.collision_links) or 'none'}")
+    for link, carrier, held in robot.attached_links:
+        values = ", ".join(f"{j} = {v:g}" for j, v in held.items()) or "fixed joints"
+        print(f"                {link} hangs off the chain: tested as carried by {carrier} ({values})")
+    touching = dict(robot.base_touches(task.scene))
+    for link in robot.base_links:
+        why = f"touches {touching[link]} there, exempt" if link in touching else "clear of the scene"
+        print(f"                not tested: {link} is fixed to the base and never moves ({why})")
+    for link in robot.ignored_mesh_links:
+        print(f"                not tested: {link}'s mesh geometry (ignore_meshes = true)")
     d = setup.demonstrations
     print(
         f"  demonstrations {len(d)}, each {d.mean_duration:.2f} s on average; model K = {model.n_components}; step {task.ds.dt} s"

@@ -3,7 +3,8 @@ the model, the task, the scene and the learner's settings. Paths are relative
 to the file. ::
 
     [robot]              # urdf; base_link, tip_link, tip_offset, package_dirs,
-                         # ignore_meshes, self_collision
+                         # ignore_meshes, self_collision; fixed_joints = {...}:
+                         # the held values of joints off the chain (a gripper's)
     [demonstrations]     # file: CSV (columns demo, t, one per joint named as in
                          # the URDF, any order; or x, y, z[, qx, qy, qz, qw] hand
                          # poses), npz, a ROS bag, a ROS 2 bag folder, a folder
@@ -127,6 +128,10 @@ def _robot(t: Table) -> Robot:
         raise t.error("package_dirs", f"expected a list of folder names, got {dirs!r}")
     package_dirs = [t.existing("package_dirs", (t.file.parent / d).resolve(), "folder") for d in dirs]
     offset = t.vector("tip_offset", 3, (0.0, 0.0, 0.0), " (metres, in the tip link's frame)")
+    held = t.get("fixed_joints", dict, {})
+    bad = [k for k, v in held.items() if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v))]
+    if bad:
+        raise t.error("fixed_joints", f"expected a table of joint = value (rad or m), got {bad[0]} = {held[bad[0]]!r}")
     try:
         robot = Robot.from_urdf(
             urdf,
@@ -136,6 +141,7 @@ def _robot(t: Table) -> Robot:
             ignore_meshes=t.get("ignore_meshes", bool, False),
             package_dirs=package_dirs,
             self_collision=t.get("self_collision", bool, False),
+            fixed_joints={k: float(v) for k, v in held.items()},
         )
     except ValueError as exc:  # URDFError included
         raise t.error("urdf", str(exc)) from None

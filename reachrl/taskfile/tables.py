@@ -97,4 +97,5 @@ class Table:
 
 
 def kind_name(kind: type) -> str:
-    return {float: "a number", int: "an integer", str: "a string", bool: "true or false", list: "a list"}.get(kind, kind.__name__)
+    names = {float: "a number", int: "an integer", str: "a string", bool: "true or false", list: "a list", dict: "a table"}
+    return names.get(kind, kind.__name__)

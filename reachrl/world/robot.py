@@ -5,7 +5,7 @@ and collision tests against a :class:`~reachrl.world.scene.Scene`."""
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,9 +68,18 @@ class Robot:
         ignore_meshes: bool = False,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
         self_collision: bool = False,
+        fixed_joints: Mapping[str, float] | None = None,
     ) -> Robot:
         """Load the chain from ``base_link`` (default: the root) to ``tip_link``
         (default: the one leaf of the tree) of a URDF file.
+
+        The whole robot is collision-tested: links on branches off the chain
+        (a gripper's fingers) move rigidly with the chain link they hang
+        from, their joints held at ``fixed_joints``' values (default 0,
+        clamped into the joint's limits; mimic joints follow the joint they
+        mimic) and are listed in :attr:`attached_links`. Links fixed to the
+        base never move, so they are never tested; :attr:`base_links` lists
+        them and :meth:`base_touches` says which touch the scene.
 
         The hand point is the tip link's origin plus ``tip_offset`` (in the tip
         frame). Mesh collision geometry (STL, OBJ, COLLADA) is read and
@@ -104,7 +113,9 @@ class Robot:
         except ValueError as exc:
             raise URDFError(str(exc)) from None
         folder = os.path.dirname(os.path.abspath(path))
-        return cls.from_urdf_string(text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs, self_collision)
+        return cls.from_urdf_string(
+            text, base_link, tip_link, tip_offset, ignore_meshes, folder, package_dirs, self_collision, fixed_joints
+        )
 
     @classmethod
     def from_urdf_string(
@@ -117,6 +128,7 @@ class Robot:
         base_dir: str | os.PathLike[str] | None = None,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
         self_collision: bool = False,
+        fixed_joints: Mapping[str, float] | None = None,
     ) -> Robot:
         """Like :meth:`from_urdf`, from URDF text; relative mesh names are read
         from ``base_dir``.
@@ -129,7 +141,8 @@ class Robot:
         offset = (float(off[0]), float(off[1]), float(off[2]))
         folder = None if base_dir is None else os.fspath(base_dir)
         dirs = [os.fspath(d) for d in package_dirs]
-        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs, bool(self_collision))
+        held = [(str(k), float(v)) for k, v in (fixed_joints or {}).items()]
+        spec = (text, base_link, tip_link, offset, bool(ignore_meshes), folder, dirs, bool(self_collision), held)
         return cls(_core.Robot.from_urdf_string(*spec), spec)
 
     @classmethod
@@ -167,8 +180,27 @@ class Robot:
 
     @property
     def collision_links(self) -> list[str]:
-        """Moving links that carry collision shapes."""
+        """The links that are collision-tested: every moving link of the chain
+        with collision geometry, and the links off the chain it carries
+        (:attr:`attached_links`)."""
         return list(self._core.collision_links)
+
+    @property
+    def attached_links(self) -> list[tuple[str, str, dict[str, float]]]:
+        """Links off the chain that are collision-tested: ``(link, the chain
+        link carrying it, {joint: held value})``."""
+        return [(n, c, dict(j)) for n, c, j in self._core.attached_links]
+
+    @property
+    def base_links(self) -> list[str]:
+        """Links fixed to the base that carry collision geometry: they never
+        move, so they are not tested (see :meth:`base_touches`)."""
+        return list(self._core.base_links)
+
+    def base_touches(self, scene: Scene) -> list[tuple[str, str]]:
+        """The ``(base link, obstacle)`` pairs in contact, the same at every
+        configuration (an arm mounted on a table touches the table)."""
+        return list(self._core.base_touches(_scene(scene)))
 
     @property
     def self_collision(self) -> bool:

@@ -29,6 +29,9 @@ pub struct Arm {
     /// With self-collision: the pairs of shapes (indices into `shapes`) that
     /// can meet: on links neither adjacent nor moved by the same joints.
     self_pairs: Vec<(usize, usize)>,
+    /// Shapes of the links fixed to the base: they never move, so a scene
+    /// they do not touch at the start they never touch; only reported.
+    base_shapes: Vec<LinkShape>,
 }
 
 /// A link's collision shape, for drawing it.
@@ -51,29 +54,68 @@ impl Arm {
     /// Collision shapes of every link the joints move (links fixed to the base
     /// never move, so they are not tested).
     pub fn new(chain: Chain) -> Result<Self, Error> {
-        let mut shapes = Vec::new();
+        let (mut shapes, mut base_shapes) = (Vec::new(), Vec::new());
         for (i, link) in chain.links.iter().enumerate() {
-            let Some(last_q_index) = link.last_q_index else {
-                continue;
-            };
-            for (prim, origin) in &link.collisions {
-                let shape = ParryShape::new(prim)
-                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", link.name)))?;
-                let local = origin * shape.correction();
-                shapes.push(LinkShape {
+            for c in &link.collisions {
+                let shape = ParryShape::new(&c.primitive)
+                    .map_err(|e| Error::Urdf(format!("link {:?}: {e}", c.link)))?;
+                let local = c.placement * shape.correction();
+                let ls = LinkShape {
                     link: i,
-                    link_name: link.name.clone(),
+                    link_name: c.link.clone(),
                     shape,
                     local,
-                    last_q_index,
-                });
+                    last_q_index: link.last_q_index.unwrap_or(0),
+                };
+                match link.last_q_index {
+                    Some(_) => shapes.push(ls),
+                    None => base_shapes.push(ls),
+                }
             }
         }
         Ok(Self {
             chain,
             shapes,
             self_pairs: Vec::new(),
+            base_shapes,
         })
+    }
+
+    /// Names of the links fixed to the base that carry collision shapes.
+    pub fn base_links(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        for s in &self.base_shapes {
+            if !names.contains(&s.link_name) {
+                names.push(s.link_name.clone());
+            }
+        }
+        names
+    }
+
+    /// Every (base link, obstacle) pair in contact: links fixed to the base
+    /// stand where they stand whatever the joints do.
+    pub fn base_touches(&self, scene: &Scene) -> Vec<Touch> {
+        let q: Vec<f64> = (0..self.dof())
+            .map(|d| 0.0_f64.clamp(self.chain.lower[d], self.chain.upper[d]))
+            .collect();
+        let mut poses = vec![Isometry3::identity(); self.chain.links.len()];
+        self.chain.link_poses_into(&q, &mut poses);
+        let mut out = Vec::new();
+        for ls in &self.base_shapes {
+            let pose = poses[ls.link] * ls.local;
+            for ob in &scene.obstacles {
+                if touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
+                    let t = Touch {
+                        link: ls.link_name.clone(),
+                        obstacle: ob.name.clone(),
+                    };
+                    if !out.contains(&t) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// The arm with its links also tested against each other, except pairs
@@ -147,8 +189,12 @@ impl Arm {
 
     /// Names of the links that carry collision shapes.
     pub fn collision_links(&self) -> Vec<String> {
-        let mut names: Vec<String> = self.shapes.iter().map(|s| s.link_name.clone()).collect();
-        names.dedup();
+        let mut names: Vec<String> = Vec::new();
+        for s in &self.shapes {
+            if !names.contains(&s.link_name) {
+                names.push(s.link_name.clone());
+            }
+        }
         names
     }
 

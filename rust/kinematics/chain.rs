@@ -77,11 +77,21 @@ pub enum Primitive {
     },
 }
 
+/// One collision primitive, placed in the frame of the chain link it moves
+/// with, and the URDF link it belongs to: the chain link itself, or a link
+/// on a branch off the chain (a gripper's finger) carried rigidly by it.
+#[derive(Debug, Clone)]
+pub struct LinkCollision {
+    pub primitive: Primitive,
+    pub placement: Isometry3<f64>,
+    pub link: String,
+}
+
 /// A link of the chain with its collision primitives.
 #[derive(Debug, Clone)]
 pub struct ChainLink {
     pub name: String,
-    pub collisions: Vec<(Primitive, Isometry3<f64>)>,
+    pub collisions: Vec<LinkCollision>,
     /// The highest configuration index that moves this link, None for links
     /// fixed to the base.
     pub last_q_index: Option<usize>,
@@ -99,6 +109,19 @@ pub struct Chain {
     pub tip_offset: Vector3<f64>,
     /// Links whose collision geometry was a mesh and is not tested.
     pub ignored_mesh_links: Vec<String>,
+    /// Links on branches off the chain, each with the chain link that carries
+    /// it and the values its joints are held at.
+    pub attached: Vec<AttachedLink>,
+}
+
+/// A link off the base-tip chain, moving rigidly with a chain link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AttachedLink {
+    pub name: String,
+    /// The chain link it hangs from.
+    pub carrier: String,
+    /// The branch's movable joints between them and the value each is held at.
+    pub joints: Vec<(String, f64)>,
 }
 
 impl Chain {

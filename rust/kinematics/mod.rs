@@ -12,7 +12,9 @@ mod mesh;
 mod pose_ik;
 mod urdf;
 
-pub use chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive, MIN_SIZE};
+pub use chain::{
+    AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision, Primitive, MIN_SIZE,
+};
 pub use ik::{IkOptions, IkResult, PostureOptions};
 pub use pose_ik::{PoseIkResult, PoseOptions};
 pub use urdf::ChainSpec;

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::chain::MIN_SIZE;
-use super::chain::{Chain, ChainJoint, ChainLink, JointKind, Primitive};
+use super::chain::{
+    AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision, Primitive,
+};
 use super::mesh;
 use crate::error::{invalid, Error};
 
@@ -25,6 +27,9 @@ pub struct ChainSpec {
     pub base_dir: Option<PathBuf>,
     /// Folders that hold the packages `package://` mesh names point into.
     pub package_dirs: Vec<PathBuf>,
+    /// Values of joints off the chain (a gripper's); the others are held at 0
+    /// clamped into their limits, and mimic joints follow the joint they mimic.
+    pub fixed_joints: Vec<(String, f64)>,
 }
 
 /// A URDF `origin`: translation `xyz`, then roll-pitch-yaw `rpy`; `what`
@@ -293,13 +298,152 @@ fn chain_link(
             &c.origin,
             &format!("a collision element of link {:?}", link.name),
         )?;
-        collisions.push((prim, placement));
+        collisions.push(LinkCollision {
+            primitive: prim,
+            placement,
+            link: link.name.clone(),
+        });
     }
     Ok(ChainLink {
         name: link.name.clone(),
         collisions,
         last_q_index,
     })
+}
+
+/// The value a joint off the chain is held at: `fixed_joints`' value, else
+/// the mimicked joint's `multiplier * value + offset`, else 0; clamped into
+/// the joint's limits. `seen` guards against mimic cycles.
+fn branch_value(
+    tree: &Tree,
+    joint: &urdf_rs::Joint,
+    spec: &ChainSpec,
+    chain_joints: &[ChainJoint],
+    seen: &mut Vec<String>,
+) -> Result<f64, Error> {
+    if seen.contains(&joint.name) {
+        return Err(Error::Urdf(format!(
+            "joint {:?}: its mimic joints form a cycle",
+            joint.name
+        )));
+    }
+    seen.push(joint.name.clone());
+    let given = spec
+        .fixed_joints
+        .iter()
+        .find(|(n, _)| *n == joint.name)
+        .map(|(_, v)| *v);
+    let value = match (given, &joint.mimic) {
+        (Some(v), _) => v,
+        (None, Some(m)) => {
+            if chain_joints.iter().any(|j| j.name == m.joint) {
+                return Err(Error::Urdf(format!(
+                    "joint {:?} off the chain mimics the chain's joint {:?}; a link that moves with the chain's joints \
+                     but is not on the chain is not supported",
+                    joint.name, m.joint
+                )));
+            }
+            let Some(other) = tree.robot.joints.iter().find(|j| j.name == m.joint) else {
+                return Err(Error::Urdf(format!(
+                    "joint {:?} mimics {:?}, which is not in the URDF",
+                    joint.name, m.joint
+                )));
+            };
+            let base = branch_value(tree, other, spec, chain_joints, seen)?;
+            m.multiplier.unwrap_or(1.0) * base + m.offset.unwrap_or(0.0)
+        }
+        (None, None) => 0.0,
+    };
+    if !value.is_finite() {
+        return Err(Error::Urdf(format!(
+            "joint {:?} would be held at {value}",
+            joint.name
+        )));
+    }
+    Ok(match joint.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => value.clamp(
+            joint.limit.lower.min(joint.limit.upper),
+            joint.limit.upper.max(joint.limit.lower),
+        ),
+        _ => value,
+    })
+}
+
+/// A link reached on a branch: its name, its pose in the carrier's frame
+/// and the branch joints held between them.
+type Branch = (String, Isometry3<f64>, Vec<(String, f64)>);
+
+/// Hangs every link off the chain on the chain link it branches from, at
+/// its joints' held values: its collision primitives join that link's, so
+/// they move rigidly with it. Returns what was attached.
+fn attach_branches(
+    tree: &Tree,
+    links: &mut [ChainLink],
+    chain_joints: &[ChainJoint],
+    spec: &ChainSpec,
+    ignored: &mut Vec<String>,
+) -> Result<Vec<AttachedLink>, Error> {
+    let on_chain: Vec<String> = links.iter().map(|l| l.name.clone()).collect();
+    for (name, v) in &spec.fixed_joints {
+        let Some(j) = tree.robot.joints.iter().find(|j| j.name == *name) else {
+            return Err(invalid(format!(
+                "fixed_joints names {name:?}, which is not a joint of the URDF"
+            )));
+        };
+        if chain_joints.iter().any(|c| c.name == *name) {
+            return Err(invalid(format!(
+                "fixed_joints names {name:?}, a joint of the chain from base to tip; only joints off it can be held"
+            )));
+        }
+        if !v.is_finite() || matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+            return Err(invalid(format!(
+                "fixed_joints {name:?} = {v}: expected a finite value for a movable joint"
+            )));
+        }
+    }
+    let mut attached = Vec::new();
+    for carrier in links.iter_mut() {
+        // Depth-first over the subtree below this chain link, off the chain.
+        let mut stack: Vec<Branch> =
+            vec![(carrier.name.clone(), Isometry3::identity(), Vec::new())];
+        let mut extra = Vec::new();
+        while let Some((parent, pose, held)) = stack.pop() {
+            for j in tree.robot.joints.iter().filter(|j| j.parent.link == parent) {
+                if on_chain.contains(&j.child.link) {
+                    continue;
+                }
+                let value = branch_value(tree, j, spec, chain_joints, &mut Vec::new())?;
+                let (cj, _) = chain_joint(j, 0).map_err(|e| match e {
+                    Error::Urdf(m) => Error::Urdf(format!("{m} (on a branch off the chain)")),
+                    other => other,
+                })?;
+                let mut child_pose = pose * cj.origin;
+                let mut child_held = held.clone();
+                if cj.q_index.is_some() {
+                    child_pose *= cj.motion(value);
+                    child_held.push((j.name.clone(), value));
+                }
+                let link = tree.links[j.child.link.as_str()];
+                let branch = chain_link(link, None, spec, ignored)?;
+                if !branch.collisions.is_empty() {
+                    for c in branch.collisions {
+                        extra.push(LinkCollision {
+                            placement: child_pose * c.placement,
+                            ..c
+                        });
+                    }
+                    attached.push(AttachedLink {
+                        name: link.name.clone(),
+                        carrier: carrier.name.clone(),
+                        joints: child_held.clone(),
+                    });
+                }
+                stack.push((link.name.clone(), child_pose, child_held));
+            }
+        }
+        carrier.collisions.extend(extra);
+    }
+    Ok(attached)
 }
 
 impl Chain {
@@ -363,6 +507,7 @@ impl Chain {
         if !off.iter().all(|v| v.is_finite()) {
             return Err(invalid("tip_offset must be finite"));
         }
+        let attached = attach_branches(&tree, &mut links, &joints, spec, &mut ignored)?;
         Ok(Self {
             name: robot.name.clone(),
             joints,
@@ -371,6 +516,7 @@ impl Chain {
             upper,
             tip_offset: Vector3::from(off),
             ignored_mesh_links: ignored,
+            attached,
         })
     }
 }
@@ -395,6 +541,81 @@ mod tests {
         assert!(
             matches!(Chain::from_urdf_str(no_limit, &ChainSpec::default()), Err(Error::Urdf(m)) if m.contains("limits"))
         );
+    }
+
+    /// A hand on one joint with two fingers off the chain, the second
+    /// mimicking the first mirrored, and a tip link beyond the hand.
+    const GRIPPER: &str = r#"<robot name="g"><link name="base"/><link name="tip"/>
+      <link name="hand"><collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision></link>
+      <link name="left"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.01 0.01 0.04"/></geometry></collision></link>
+      <link name="right"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.01 0.01 0.04"/></geometry></collision></link>
+      <joint name="wrist" type="revolute"><parent link="base"/><child link="hand"/><origin xyz="0 0 0.5"/>
+        <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="to_tip" type="fixed"><parent link="hand"/><child link="tip"/><origin xyz="0 0 0.1"/></joint>
+      <joint name="f1" type="prismatic"><parent link="hand"/><child link="left"/><origin xyz="0 0 0.01"/>
+        <axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>
+      <joint name="f2" type="prismatic"><parent link="hand"/><child link="right"/><origin xyz="0 0 0.01"/>
+        <axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/><mimic joint="f1"/></joint>
+    </robot>"#;
+
+    #[test]
+    fn links_off_the_chain_ride_on_their_carrier_at_their_held_values() {
+        let spec = ChainSpec {
+            tip_link: Some("tip".into()),
+            fixed_joints: vec![("f1".into(), 0.03)],
+            ..ChainSpec::default()
+        };
+        let c = Chain::from_urdf_str(GRIPPER, &spec).unwrap();
+        assert_eq!(c.dof(), 1);
+        let mut names: Vec<&str> = c.attached.iter().map(|a| a.name.as_str()).collect();
+        names.sort_unstable();
+        assert_eq!(names, ["left", "right"]);
+        assert!(c.attached.iter().all(|a| a.carrier == "hand"));
+        let hand = &c.links[1];
+        assert_eq!(hand.name, "hand");
+        let y_of = |link: &str| {
+            let col = hand.collisions.iter().find(|k| k.link == link).unwrap();
+            (
+                col.placement.translation.vector.y,
+                col.placement.translation.vector.z,
+            )
+        };
+        // f1 = 0.03 along +y; f2 mimics it along -y; both 0.01 + 0.02 up
+        assert!((y_of("left").0 - 0.03).abs() < 1e-12 && (y_of("left").1 - 0.03).abs() < 1e-12);
+        assert!((y_of("right").0 + 0.03).abs() < 1e-12);
+        // the default is 0 clamped into the limits; a value outside them is clamped
+        let c0 = Chain::from_urdf_str(
+            GRIPPER,
+            &ChainSpec {
+                fixed_joints: vec![],
+                ..spec.clone()
+            },
+        )
+        .unwrap();
+        assert!(c0
+            .attached
+            .iter()
+            .all(|a| a.joints.iter().all(|(_, v)| *v == 0.0)));
+        let wide = ChainSpec {
+            fixed_joints: vec![("f1".into(), 0.5)],
+            ..spec.clone()
+        };
+        let cw = Chain::from_urdf_str(GRIPPER, &wide).unwrap();
+        assert!(cw
+            .attached
+            .iter()
+            .all(|a| a.joints.iter().all(|(_, v)| *v == 0.04)));
+        for (bad, needle) in [
+            ("wrist", "a joint of the chain"),
+            ("f9", "not a joint of the URDF"),
+        ] {
+            let s = ChainSpec {
+                fixed_joints: vec![(bad.into(), 0.0)],
+                ..spec.clone()
+            };
+            let err = Chain::from_urdf_str(GRIPPER, &s).unwrap_err();
+            assert!(err.to_string().contains(needle), "{err}");
+        }
     }
 
     /// A two-link arm whose pieces a test replaces.

@@ -66,7 +66,7 @@ impl PyRobot {
 #[pymethods]
 impl PyRobot {
     #[staticmethod]
-    #[pyo3(signature = (text, base_link, tip_link, tip_offset, ignore_meshes, base_dir, package_dirs, self_collision))]
+    #[pyo3(signature = (text, base_link, tip_link, tip_offset, ignore_meshes, base_dir, package_dirs, self_collision, fixed_joints=Vec::new()))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn from_urdf_string(
@@ -78,6 +78,7 @@ impl PyRobot {
         base_dir: Option<PathBuf>,
         package_dirs: Vec<PathBuf>,
         self_collision: bool,
+        fixed_joints: Vec<(String, f64)>,
     ) -> PyResult<Self> {
         let spec = ChainSpec {
             base_link,
@@ -86,6 +87,7 @@ impl PyRobot {
             ignore_meshes,
             base_dir,
             package_dirs,
+            fixed_joints,
         };
         let chain = Chain::from_urdf_str(text, &spec).map_err(to_py)?;
         let arm = Arm::new(chain).map_err(to_py)?;
@@ -380,6 +382,32 @@ impl PyRobot {
         let touches = self.arm.touches(self.q(&q)?, &scene.scene).map_err(to_py)?;
         Ok(touches.into_iter().map(|t| (t.link, t.obstacle)).collect())
     }
+
+    /// Links off the chain carried by a chain link: (link, carrier, [(joint, held value)]).
+    #[getter]
+    fn attached_links(&self) -> Vec<Attached> {
+        self.arm
+            .chain
+            .attached
+            .iter()
+            .map(|a| (a.name.clone(), a.carrier.clone(), a.joints.clone()))
+            .collect()
+    }
+
+    /// Links fixed to the base that carry collision shapes (never tested: they never move).
+    #[getter]
+    fn base_links(&self) -> Vec<String> {
+        self.arm.base_links()
+    }
+
+    /// (base link, obstacle) pairs in contact: they are so at every configuration.
+    fn base_touches(&self, scene: &PyScene) -> Vec<(String, String)> {
+        self.arm
+            .base_touches(&scene.scene)
+            .into_iter()
+            .map(|t| (t.link, t.obstacle))
+            .collect()
+    }
 }
 
 type BodySpec = (String, String, Vec<f64>, [f64; 3], [f64; 3]);
@@ -454,6 +482,9 @@ impl PyScene {
         self.scene.in_forbidden(&point.into())
     }
 }
+
+/// An attached link for Python: (link, carrier, [(joint, held value)]).
+type Attached = (String, String, Vec<(String, f64)>);
 
 /// What `ik_pose` returns to Python: (q, reached, residual, angle_residual, iterations).
 type PoseTuple<'py> = (Bound<'py, PyArray1<f64>>, bool, f64, f64, usize);
