@@ -53,3 +53,22 @@ def test_the_drawings_rotation_is_the_cores():
     for corner in np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]) * box.half_extents:
         assert scene.in_forbidden(R @ (0.98 * corner) + box.center)
         assert not scene.in_forbidden(R @ (1.05 * corner) + box.center)
+
+
+def test_forbidden_distances_are_the_analytic_distances_to_the_volumes():
+    from reachrl import Box, Scene, Sphere
+
+    scene = Scene([], [Sphere([0.5, 0.0, 0.2], 0.1, name="ball"), Box([0.0, 0.5, 0.0], [0.2, 0.2, 0.2], name="crate")])
+    points = np.array([[0.5, 0.0, 0.5], [0.5, 0.0, 0.25], [0.0, 0.9, 0.0], [0.3, 0.7, 0.2]])
+    d = scene.forbidden_distances(points)
+    np.testing.assert_allclose(
+        d[:, 0], [0.2, 0.0, np.linalg.norm([-0.5, 0.9, -0.2]) - 0.1, np.linalg.norm([-0.2, 0.7, 0.0]) - 0.1], atol=1e-9
+    )
+    # the box spans [-0.1, 0.1] x [0.4, 0.6] x [-0.1, 0.1]
+    np.testing.assert_allclose(
+        d[:, 1],
+        [np.linalg.norm([0.4, 0.4, 0.4]), np.linalg.norm([0.4, 0.4, 0.15]), 0.3, np.linalg.norm([0.2, 0.1, 0.1])],
+        atol=1e-9,
+    )
+    with pytest.raises(ValueError, match=r"points must be a finite \(M, 3\) array"):
+        scene.forbidden_distances([[np.nan, 0.0, 0.0]])

@@ -296,3 +296,25 @@ def test_a_fitted_model_is_stored_and_reused_and_a_change_refits(tmp_path, monke
     env = {**__import__("os").environ, "REACHRL_CACHE": str(tmp_path / "store")}
     out = subprocess.run([sys.executable, "-c", code, str(EXAMPLE)], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_clearance_is_reported_per_obstacle_with_link_and_time_start_and_goal_apart(setup):
+    from reachrl.taskfile.run import path_report
+
+    task, robot = setup.task, setup.task.robot
+    traj = task.rollout()
+    rep = path_report(setup, traj)
+    assert [c["name"] for c in rep.clearances] == [o.name for o in task.scene.obstacles]
+    for c, ob in zip(rep.clearances, task.scene.obstacles, strict=True):
+        alone = Scene([ob])
+        along = np.asarray(robot.distance(traj.positions, alone))
+        n = int(np.argmin(along[1:])) + 1
+        assert c["path"]["distance_m"] == pytest.approx(along[n], abs=1e-12)
+        assert c["path"]["time_s"] == pytest.approx(task.ds.times[n])
+        assert c["start"]["distance_m"] == pytest.approx(float(robot.distance(task.start, alone)), abs=1e-12)
+        assert c["goal"]["distance_m"] == pytest.approx(float(robot.distance(task.goal, alone)), abs=1e-12)
+        # the nearest link is the one whose own distance is that small
+        i = robot.collision_links.index(c["path"]["link"])
+        assert robot.link_distances(traj.positions[n], alone)[0, i, 0] == pytest.approx(along[n], abs=1e-12)
+    blocked = next(c for c in rep.clearances if c["name"] == "block")
+    assert blocked["path"]["distance_m"] < 1e-3 and blocked["start"]["distance_m"] > 0.2  # stopped at the block

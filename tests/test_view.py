@@ -2,6 +2,7 @@
 `demo`, `learn` and `experiment` write, opened by headless Chromium from a
 file URL (no console error, a drawn canvas, a slider that moves the arm)."""
 
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -56,7 +57,8 @@ def test_a_view_holds_the_paths_the_arm_and_its_frames(learned):
     names = [t.name for t in fig.data]
     assert names[0] == "arm"
     assert "learned (DS)" in names and "unlearned (DS)" in names and "learned modulation alone" in names
-    assert any(n.startswith("obstacles: table, block") for n in names)
+    # each obstacle named with its clearance along the movement shown and its nearest link
+    assert any(re.match(r"obstacles: table \(\d+\.\d mm, link\d\), block \(\d+\.\d mm, link\d\)", n) for n in names), names
     assert any(n.startswith("blocked steps, unlearned") for n in names)  # the unlearned movement runs into the block
     n = task.ds.n_samples
     assert [f.name for f in fig.frames][:2] == ["l0", "l1"] and len(fig.frames) == 2 * n

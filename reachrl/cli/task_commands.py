@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from .resumable import INTERRUPTED, run_resumably
 
@@ -59,15 +60,37 @@ def check(args: argparse.Namespace) -> int:
             print(f"    hand INSIDE a forbidden volume at {rep.forbidden_steps} samples, {first}")
         else:
             print("    hand never inside a forbidden volume")
-    print(f"    clearance along it: {1000 * rep.min_clearance:.1f} mm at least (t = {rep.min_clearance_time:.2f} s)")
+    for line in clearance_lines(rep.clearances):
+        print(f"    {line}")
     ends = f"{rep.final_distance:.3f} rad / {1000 * rep.hand_distance:.1f} mm"
-    print(f"    ends {ends} from the goal (success needs {setup.config.success_distance} rad)")
+    print(f"    ends {ends} from the goal (success needs {success_rule(setup.config)})")
     if args.json:
         from .._io import write_json
 
         write_json(args.json, {"task_file": str(setup.path), "unlearned": rep.to_dict(), "settings": setup.settings}, strict=True)
         print(f"  saved {args.json}")
     return 0
+
+
+def success_rule(config: Any) -> str:
+    """The success test in words."""
+    rule = f"{config.success_distance} rad in joint space"
+    if config.hand_tolerance is not None:
+        rule += f" and the hand within {1000 * config.hand_tolerance:g} mm"
+    return rule
+
+
+def clearance_lines(clearances: list[dict[str, Any]]) -> list[str]:
+    """One line per obstacle and forbidden volume: the path's clearance, where and when, and the start's and goal's."""
+    lines = []
+    for c in clearances:
+        p, a, b = c["path"], c["start"], c["goal"]
+        what = "hand from forbidden" if c["kind"] == "forbidden" else "clearance to"
+        lines.append(
+            f"{what} {c['name']}: {1000 * p['distance_m']:.1f} mm ({p['link']}, t = {p['time_s']:.2f} s); "
+            f"start {1000 * a['distance_m']:.1f} mm, goal {1000 * b['distance_m']:.1f} mm"
+        )
+    return lines
 
 
 def learn(args: argparse.Namespace) -> int:
@@ -96,8 +119,10 @@ def learn(args: argparse.Namespace) -> int:
     print(
         f"  best: learner {s['best_learner']}, {'solved' if s['success'] else 'NOT solved'} in {b['trials']} trials; ends "
         f"{b['final_distance_rad']:.4f} rad / {1000 * b['hand_distance_m']:.1f} mm from the goal, "
-        f"{b['blocked_steps']} blocked steps, clearance {1000 * b['min_clearance_m']:.1f} mm"
+        f"{b['blocked_steps']} blocked steps"
     )
+    for line in clearance_lines(b["clearances"]):
+        print(f"    {line}")
     print(f"  {s['wall_time_s']:.1f} s; trajectory {out / 'trajectory.csv'}, summary {out / 'summary.json'}")
     return 0 if s["success"] else 1
 

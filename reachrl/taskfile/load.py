@@ -61,6 +61,12 @@ DEFAULT_LEARNERS = 8
 #: The most mixture components a model may have: each costs EM a pass over
 #: every sample, and a reaching movement needs a handful (the paper: 6).
 MAX_COMPONENTS = 30
+#: A task file's success test at the hand, metres, unless ``[learning]
+#: hand_tolerance`` says otherwise (``false``: joint space only, the paper's
+#: test). 5 mm: on the arm7 example it keeps 8 of 8 learners and moves the
+#: median from 45 to 45.5 trials, where the joint test alone lets hands end
+#: up to 10.3 mm away (docs/design.md, "Task files").
+HAND_TOLERANCE = 0.005
 #: The candidate numbers of components of ``n_components = "bic"``.
 DEFAULT_BIC_RANGE = (2, 10)
 #: The keys of each shape type in ``[[scene.obstacles]]`` and ``[[scene.forbidden]]``.
@@ -464,7 +470,7 @@ def _learning(t: Table) -> tuple[NACConfig, int, int | None, int]:
 
     nac = {k: v for k, v in t.data.items() if k not in ("learners", "threads", "seed", "method", *METHODS)}
     try:
-        config = nac_table(nac, NACConfig(), section="learning")
+        config = nac_table(nac, NACConfig(hand_tolerance=HAND_TOLERANCE), section="learning")
     except ConfigError as exc:
         raise TaskFileError(f"{t.file}: {exc}") from None
     return config, learners, threads, seed

@@ -53,6 +53,13 @@ class PathReport:
         Joint-space distance of the end to the goal (rad).
     hand_distance : float
         Distance of the end's hand point to the goal's (m).
+    clearances : list of dict
+        One per obstacle and forbidden volume: ``name``, ``kind``
+        ("obstacle", or "forbidden" for the hand point's distance to a
+        forbidden volume), and for the ``path`` (every sample after the
+        start), the ``start`` posture and the ``goal`` posture apart, the
+        smallest ``distance_m``, the nearest ``link`` and, on the path, the
+        ``time_s`` it happens.
     """
 
     blocked_steps: int
@@ -64,9 +71,15 @@ class PathReport:
     min_clearance_time: float
     final_distance: float
     hand_distance: float
+    clearances: list[dict[str, Any]]
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
+
+    def nearest(self) -> dict[str, Any] | None:
+        """The obstacle the path comes closest to, with its figures."""
+        obstacles = [c for c in self.clearances if c["kind"] == "obstacle"]
+        return min(obstacles, key=lambda c: c["path"]["distance_m"]) if obstacles else None
 
 
 def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
@@ -90,6 +103,7 @@ def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
     clearance = np.asarray(robot.distance(traj.positions, scene)) if scene.obstacles else np.full(len(hands), np.inf)
     i = int(np.argmin(clearance))
     goal_hand = robot.hand_position(task.goal)
+    clearances = per_obstacle(robot, scene, traj.positions, task.goal, times)
     return PathReport(
         blocked_steps=len(blocked),
         first_blocked_time=float(times[blocked[0]]) if len(blocked) else None,
@@ -100,7 +114,47 @@ def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
         min_clearance_time=float(times[i]),
         final_distance=float(traj.final_distance),
         hand_distance=float(np.linalg.norm(hands[-1] - goal_hand)),
+        clearances=clearances,
     )
+
+
+def per_obstacle(robot: Any, scene: Scene, positions: np.ndarray, goal: np.ndarray, times: np.ndarray) -> list[dict[str, Any]]:
+    """Each obstacle's and forbidden volume's clearance along ``positions``
+    (the samples after the start), at the start and at the goal posture:
+    the distance, the nearest link and, along the path, when."""
+    out: list[dict[str, Any]] = []
+    links = robot.collision_links
+    if scene.obstacles and links:
+        d = robot.link_distances(positions, scene)  # (N, links, obstacles)
+        at_goal = robot.link_distances(goal, scene)[0]
+        for o, ob in enumerate(scene.obstacles):
+            path = d[1:, :, o]
+            n, link = np.unravel_index(int(np.argmin(path)), path.shape)
+            out.append(
+                {
+                    "name": ob.name,
+                    "kind": "obstacle",
+                    "path": {"distance_m": float(path[n, link]), "link": links[link], "time_s": float(times[n + 1])},
+                    "start": {"distance_m": float(d[0, :, o].min()), "link": links[int(np.argmin(d[0, :, o]))]},
+                    "goal": {"distance_m": float(at_goal[:, o].min()), "link": links[int(np.argmin(at_goal[:, o]))]},
+                }
+            )
+    if scene.forbidden:
+        hands = robot.hand_position(positions)
+        f = scene.forbidden_distances(hands)
+        fg = scene.forbidden_distances(robot.hand_position(goal))[0]
+        for k, vol in enumerate(scene.forbidden):
+            i = int(np.argmin(f[1:, k])) + 1
+            out.append(
+                {
+                    "name": vol.name,
+                    "kind": "forbidden",
+                    "path": {"distance_m": float(f[i, k]), "link": "hand", "time_s": float(times[i])},
+                    "start": {"distance_m": float(f[0, k]), "link": "hand"},
+                    "goal": {"distance_m": float(fg[k]), "link": "hand"},
+                }
+            )
+    return out
 
 
 def check_task(setup: TaskSetup) -> PathReport:
@@ -138,8 +192,34 @@ def _version() -> str:
 
 
 #: What ``learn_task`` writes in its folder (with ``runs/``).
-OUTPUTS = ("settings.json", "summary.json", "trajectory.csv", "model.npz", "learners.npz")
+OUTPUTS = ("settings.json", "summary.json", "trajectory.csv", "trajectory.json", "model.npz", "learners.npz")
 FIGURES = ("paths.png", "paths.pdf", "joints.png", "joints.pdf")
+
+
+def companion(setup: TaskSetup, chosen: LearningResult, report: dict[str, Any]) -> dict[str, Any]:
+    """What ``trajectory.csv`` holds and how good it is, for whoever sends it
+    to a robot: its columns and units, step, joint limits, whether it solved
+    the task, the hand's final distance and the clearance per obstacle."""
+    robot = setup.task.robot
+    assert robot is not None
+    names = setup.joint_names
+    traj = chosen.ds_trajectory
+    return {
+        "file": "trajectory.csv",
+        "columns": ["t", *names, *(f"{n}_velocity" for n in names)],
+        "units": "s; rad and rad/s (m and m/s for prismatic joints)",
+        "dt_s": float(setup.task.ds.dt),
+        "duration_s": float(traj.times[-1]),
+        "samples": len(traj.times),
+        "joint_names": names,
+        "joint_limits": robot.joint_limits.tolist(),
+        "success": bool(chosen.success),
+        "final_distance_rad": report["final_distance_rad"],
+        "hand_distance_m": report["hand_distance_m"],
+        "blocked_steps": report["blocked_steps"],
+        "clearances": report["clearances"],
+        "peak_velocity": np.abs(traj.velocities).max(axis=0).tolist(),
+    }
 
 
 def _check_outputs(setup: TaskSetup, out: Path, figures: bool) -> None:
@@ -268,6 +348,7 @@ def learn_task(
                 "final_distance_rad": rep.final_distance,
                 "hand_distance_m": rep.hand_distance,
                 "min_clearance_m": rep.min_clearance,
+                "clearances": rep.clearances,
                 "blocked_steps": rep.blocked_steps,
                 "learning_time_s": r.wall_time,
             }
@@ -294,6 +375,7 @@ def learn_task(
         },
         "settings": setup.settings,
     }
+    write_json(out / "trajectory.json", companion(setup, chosen, per[best]), strict=True)
     write_json(out / "summary.json", summary, strict=True)  # the results are safe before the figures
     if figures:
         from ..views import drawing, task_figures

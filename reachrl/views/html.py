@@ -225,7 +225,14 @@ def task_view(
             pts = np.vstack([p for p, _ in bodies])
             faces = np.vstack([f + o for (_, f), o in zip(bodies, offsets)])
             label = "obstacles" if group == "obstacles" else "forbidden volumes"
-            traces.append(_mesh(pts, faces, colour, opacity, f"{label}: " + ", ".join(s.name for s in getattr(scene, group))))
+            names = [s.name for s in getattr(scene, group)]
+            if group == "obstacles" and robot.collision_links:
+                # each obstacle's clearance along the movement shown, and its nearest link
+                d = robot.link_distances(main.positions[1:], scene).min(axis=0)  # (links, obstacles)
+                near = d.argmin(axis=0)
+                links = robot.collision_links
+                names = [f"{n} ({1000 * d[near[o], o]:.1f} mm, {links[near[o]]})" for o, n in enumerate(names)]
+            traces.append(_mesh(pts, faces, colour, opacity, f"{label}: " + ", ".join(names)))
     paths = [("unlearned", unlearned, "dot")]
     if learned is not None:
         paths.append(("learned", learned, "solid"))

@@ -426,6 +426,12 @@ class Robot:
         out = self._core.distance(self._qs(arr), _scene(scene))
         return float(out[0]) if arr.ndim == 1 else out
 
+    def link_distances(self, qs: ArrayLike, scene: Scene) -> Float:
+        """The distance of every tested link (:attr:`collision_links`) to
+        every obstacle, each link's nearest shape, 0 in contact: an array
+        ``(M, n_links, n_obstacles)`` for ``(M, dof)`` configurations."""
+        return self._core.link_distances(self._qs(qs), _scene(scene))
+
     def hand_in_forbidden(self, q: ArrayLike, scene: Scene) -> bool | np.ndarray:
         """Whether the hand point is inside a forbidden volume."""
         arr = np.asarray(q, dtype=np.float64)

@@ -13,8 +13,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _core
+from .._arrays import Float
 from .._defaults import DEFAULTS
 
 #: The smallest size, radius or length of a shape, metres (the core's).
@@ -203,3 +205,18 @@ class Scene:
         bool
         """
         return bool(self._core.in_forbidden(_vec3(point, "point")))
+
+    def forbidden_distances(self, points: ArrayLike) -> Float:
+        """Distance of each point ``(M, 3)`` to each forbidden volume, 0
+        inside: an ``(M, n_forbidden)`` array.
+
+        Returns
+        -------
+        ndarray
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if p.ndim == 1:
+            p = p[None, :]
+        if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
+            raise ValueError(f"points must be a finite (M, 3) array, got shape {p.shape}")
+        return self._core.forbidden_distances(p)

@@ -262,6 +262,26 @@ impl Arm {
         best
     }
 
+    /// The distance of every tested link (in [`Self::collision_links`]'
+    /// order) to every obstacle at `q`, row-major links x obstacles: each
+    /// link's nearest shape, 0 in contact.
+    pub fn link_distances(&self, q: &[f64], scene: &Scene) -> Result<Vec<f64>, Error> {
+        let poses = self.chain.link_poses(q)?;
+        let names = self.collision_links();
+        let n_ob = scene.obstacles.len();
+        let mut out = vec![f64::INFINITY; names.len() * n_ob];
+        for ls in &self.shapes {
+            let row = names.iter().position(|n| *n == ls.link_name).unwrap_or(0);
+            let pose = poses[ls.link] * ls.local;
+            for (o, ob) in scene.obstacles.iter().enumerate() {
+                let d = separation(&pose, &ls.shape, &ob.pose, &ob.shape);
+                let cell = &mut out[row * n_ob + o];
+                *cell = cell.min(d);
+            }
+        }
+        Ok(out)
+    }
+
     /// Every (link, obstacle) pair in contact at `q`.
     pub fn touches(&self, q: &[f64], scene: &Scene) -> Result<Vec<Touch>, Error> {
         let poses = self.chain.link_poses(q)?;

@@ -97,6 +97,14 @@ impl Scene {
         self.forbidden.len()
     }
 
+    /// Distance from `point` to each forbidden volume (0 inside), in order.
+    pub fn forbidden_distances(&self, point: &Point3<f64>) -> Vec<f64> {
+        self.forbidden
+            .iter()
+            .map(|f| f.shape.point_distance(&f.pose, point))
+            .collect()
+    }
+
     /// Whether `point` lies inside (or on) a forbidden volume.
     pub fn in_forbidden(&self, point: &Point3<f64>) -> bool {
         self.forbidden

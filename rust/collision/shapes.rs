@@ -141,6 +141,15 @@ impl ParryShape {
         }
     }
 
+    /// Distance from `point` to the placed shape, 0 inside.
+    pub(crate) fn point_distance(&self, pose: &Isometry3<f64>, point: &Point3<f64>) -> f64 {
+        let core = match self {
+            ParryShape::Capsule(seg, _) => seg.distance_to_point(pose, point, true),
+            _ => self.core().distance_to_point(pose, point, true),
+        };
+        (core - self.margin()).max(0.0)
+    }
+
     pub(crate) fn contains_point(&self, pose: &Isometry3<f64>, point: &Point3<f64>) -> bool {
         match self {
             ParryShape::Capsule(seg, r) => seg.distance_to_point(pose, point, true) <= *r,

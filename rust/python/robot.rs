@@ -383,6 +383,23 @@ impl PyRobot {
         Ok(touches.into_iter().map(|t| (t.link, t.obstacle)).collect())
     }
 
+    /// Distances (M, links, obstacles) of every tested link to every obstacle.
+    fn link_distances<'py>(
+        &self,
+        py: Python<'py>,
+        qs: PyReadonlyArray2<'py, f64>,
+        scene: &PyScene,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (m, data) = rows("q", &qs, self.arm.dof())?;
+        let (links, obstacles) = (self.arm.collision_links().len(), scene.scene.n_obstacles());
+        let mut out = Vec::with_capacity(m * links * obstacles);
+        for q in data.chunks(self.arm.dof()) {
+            out.extend(self.arm.link_distances(q, &scene.scene).map_err(to_py)?);
+        }
+        let flat = PyArray1::from_vec(py, out);
+        flat.reshape([m, links, obstacles])
+    }
+
     /// Links off the chain carried by a chain link: (link, carrier, [(joint, held value)]).
     #[getter]
     fn attached_links(&self) -> Vec<Attached> {
@@ -480,6 +497,24 @@ impl PyScene {
 
     fn in_forbidden(&self, point: [f64; 3]) -> bool {
         self.scene.in_forbidden(&point.into())
+    }
+
+    /// Distances (M, forbidden volumes) of points (M, 3) to each forbidden volume, 0 inside.
+    fn forbidden_distances<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (m, data) = rows("points", &points, 3)?;
+        let f = self.scene.n_forbidden();
+        let mut out = Vec::with_capacity(m * f);
+        for p in data.chunks(3) {
+            out.extend(
+                self.scene
+                    .forbidden_distances(&nalgebra::Point3::new(p[0], p[1], p[2])),
+            );
+        }
+        matrix(py, out, m, f)
     }
 }
 
