@@ -48,6 +48,8 @@ class DynamicalSystem:
         upper: list[float],
         contact: _Contact,
         gamma_power: float = ...,
+        velocity_limits: list[float] | None = ...,
+        acceleration_limits: list[float] | None = ...,
     ) -> DynamicalSystem: ...
     @property
     def n_samples(self) -> int: ...
@@ -61,6 +63,16 @@ class DynamicalSystem:
         mode: _RolloutMode,
         robot: Robot | None = None,
         scene: Scene | None = None,
+    ) -> tuple[_F64, _F64, NDArray[np.bool_]]: ...
+    def settle(
+        self,
+        x: _F64,
+        v: _F64,
+        goal: _F64,
+        rest_speed: float,
+        max_steps: int,
+        robot: Robot | None = ...,
+        scene: Scene | None = ...,
     ) -> tuple[_F64, _F64, NDArray[np.bool_]]: ...
     def rollout_many(
         self,
@@ -155,6 +167,8 @@ class Robot:
     def attached_links(self) -> list[tuple[str, str, list[tuple[str, float]]]]: ...
     @property
     def base_links(self) -> list[str]: ...
+    @property
+    def velocity_limits(self) -> list[float]: ...
     def base_touches(self, scene: Scene) -> list[tuple[str, str]]: ...
 
 _BodySpec = tuple[str, str, list[float], tuple[float, float, float], tuple[float, float, float]]

@@ -155,3 +155,50 @@ def test_the_gamma_family_hands_over_and_eq_11_is_its_quadratic():
             gamma(1.0, 2.0, bad)
         with pytest.raises(ValueError, match="gamma_power must lie in"):
             DynamicalSystem(dof=2, gamma_power=bad)
+
+
+# -- motion limits (beyond the paper) ---------------------------------------------
+def test_motion_limits_ramp_the_velocity_at_the_acceleration_bound_up_to_the_speed_bound():
+    """Unlimited joints (L = 1) and a modulation far beyond the bounds: the
+    executed velocity is min(n a dt, v_max), exactly."""
+    ds = DynamicalSystem(dt=0.02, duration=1.0, dof=2, velocity_limits=[0.5, np.inf], acceleration_limits=2.0)
+    u = np.tile([10.0, -10.0], (ds.n_samples, 1))
+    traj = ds.rollout(np.zeros(2), np.zeros(2), u, mode="modulation")
+    n = np.arange(ds.n_samples)
+    np.testing.assert_allclose(traj.velocities[:, 0], np.minimum(n * 2.0 * 0.02, 0.5), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.velocities[:, 1], -n * 2.0 * 0.02, rtol=0, atol=1e-12)
+
+
+def test_infinite_motion_limits_leave_the_papers_system_bit_identical():
+    lim = np.array([[-2.0, 2.0]] * 3)
+    rng = np.random.default_rng(4)
+    plain = DynamicalSystem(joint_limits=lim)
+    unbounded = DynamicalSystem(joint_limits=lim, velocity_limits=[np.inf] * 3, acceleration_limits=np.inf)
+    u = rng.normal(0, 1.0, (plain.n_samples, 3))
+    a = plain.rollout([0.1, -0.3, 0.5], [1.0, 0.2, -0.4], u)
+    b = unbounded.rollout([0.1, -0.3, 0.5], [1.0, 0.2, -0.4], u)
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.velocities, b.velocities)
+
+
+def test_a_bounded_rollout_stays_within_its_bounds_and_settles_to_rest():
+    lim = np.array([[-2.0, 2.0]] * 3)
+    rng = np.random.default_rng(5)
+    ds = DynamicalSystem(joint_limits=lim, velocity_limits=[0.8, 0.6, 1.0], acceleration_limits=[3.0, 2.0, 4.0])
+    u = rng.normal(0, 1.5, (ds.n_samples, 3))
+    traj = ds.settle(ds.rollout([0.1, -0.3, 0.5], [1.0, 0.2, -0.4], u))
+    v = traj.velocities  # (x_new - x) / dt: the bounds to rounding
+    assert np.all(np.abs(v) <= np.array([0.8, 0.6, 1.0]) * (1 + 1e-12))
+    assert np.all(np.abs(np.diff(v, axis=0)) <= np.array([3.0, 2.0, 4.0]) * ds.dt + 1e-12)
+    assert np.all(v[0] == 0) and np.abs(v[-1]).max() < 0.005 and len(traj.times) > ds.n_samples
+    np.testing.assert_allclose(np.diff(traj.times), ds.dt)
+
+
+def test_bad_motion_limits_are_refused():
+    for kw in (
+        {"velocity_limits": [1.0, 0.0]},
+        {"acceleration_limits": -1.0},
+        {"velocity_limits": [1.0]},
+        {"acceleration_limits": np.nan},
+    ):
+        with pytest.raises(ValueError, match="must be one positive number or 2"):
+            DynamicalSystem(dof=2, **kw)

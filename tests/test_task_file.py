@@ -65,14 +65,25 @@ def test_learn_writes_a_collision_free_trajectory_that_reaches_the_goal(tmp_path
     names = setup.joint_names
     assert rows[0] == ["t", *names, *(f"{n}_velocity" for n in names)]
     table = np.array(rows[1:], dtype=float)
-    q = table[:, 1 : 1 + len(names)]
-    np.testing.assert_allclose(table[:, 0], setup.task.ds.times)
+    q, v = table[:, 1 : 1 + len(names)], table[:, 1 + len(names) :]
+    ds = setup.task.ds
+    n = ds.n_samples
+    np.testing.assert_allclose(table[:, 0], np.arange(len(table)) * ds.dt)
+    assert len(table) >= n  # the movement, then the tail that brings it to rest
     assert np.linalg.norm(q[-1] - setup.task.goal) < setup.config.success_distance
     robot, scene = setup.task.robot, setup.task.scene
     assert not robot.in_collision(q, scene).any()
     assert (np.asarray(robot.distance(q, scene)) > 0).all()  # the default success: no step touches
     best = LearningResult.load(out / "runs" / f"learner_{summary['best_learner']:04d}.npz")
-    np.testing.assert_array_equal(q, best.ds_trajectory.positions)
+    np.testing.assert_array_equal(q[:n], best.ds_trajectory.positions)
+    # a movement the joints can follow: from rest to rest, within the URDF's
+    # velocity limits and the acceleration limit at every row
+    assert np.all(v[0] == 0) and np.abs(v[-1]).max() < 0.005
+    assert np.all(np.abs(v) <= robot.velocity_limits * (1 + 1e-12))
+    assert np.abs(np.diff(v, axis=0)).max() / ds.dt <= ds.acceleration_limits.max() * (1 + 1e-9)
+    companion = json.loads((out / "trajectory.json").read_text())
+    assert companion["samples"] == len(table) and companion["final_speed"] < 0.005
+    assert [c["name"] for c in companion["clearances"]] == ["table", "block"]
     for f in ("model.npz", "learners.npz", "paths.png", "paths.pdf", "joints.png", "joints.pdf"):
         assert (out / f).stat().st_size > 1000, f
 
@@ -126,6 +137,9 @@ def test_learn_resumes_and_refuses_other_settings(tmp_path):
             "self_collision = true\nfixed_joints = { grip = 0.1 }",
             r"\[robot\] urdf: fixed_joints names .grip., which is not a joint",
         ),
+        ("[task]", "[ds]\nvelocity_scale = 1.5\n\n[task]", r"\[ds\] velocity_scale: expected a number in \(0, 1\]"),
+        ("[task]", "[ds]\nacceleration_limit = -1.0\n\n[task]", r"\[ds\] acceleration_limit: expected a positive number"),
+        ("[task]", "[ds]\nacceleration_limit = [1.0, 2.0]\n\n[task]", r"\[ds\] acceleration_limit: expected a list of 7"),
     ],
 )
 def test_broken_task_files_are_refused_with_the_key_named(tmp_path, capsys, old, new, message):

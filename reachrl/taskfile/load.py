@@ -67,6 +67,10 @@ MAX_COMPONENTS = 30
 #: median from 45 to 45.5 trials, where the joint test alone lets hands end
 #: up to 10.3 mm away (docs/design.md, "Task files").
 HAND_TOLERANCE = 0.005
+#: A task file's acceleration limit, unless ``[ds] acceleration_limit`` says:
+#: this many times the demonstrations' largest joint acceleration (one bound
+#: for every joint; docs/design.md, "Movements a robot can follow").
+ACCELERATION_FACTOR = 3.0
 #: The candidate numbers of components of ``n_components = "bic"``.
 DEFAULT_BIC_RANGE = (2, 10)
 #: The keys of each shape type in ``[[scene.obstacles]]`` and ``[[scene.forbidden]]``.
@@ -304,6 +308,40 @@ def load_demonstrations(path: str | os.PathLike[str]) -> tuple[Robot, DemoSource
             raise TaskFileError(f"{file}: missing table [{required}]")
     robot = _robot(Table(file, "robot", data["robot"]))
     return robot, _demonstrations(Table(file, "demonstrations", data["demonstrations"]), robot)
+
+
+#: The keys of ``[ds]`` that bound the executed movement (task files only:
+#: the paper's tasks keep the paper's system).
+MOTION_KEYS = ("velocity_scale", "acceleration_limit")
+
+
+def peak_acceleration(demos: Demonstrations) -> float:
+    """The largest joint acceleration of the demonstrations, rad/s^2, on their
+    own grid (velocities' differences, as the model's velocities are)."""
+    return float(max(np.abs(np.gradient(v, demos.dt, axis=0)).max() for v in demos.velocities()))
+
+
+def _motion_limits(t: Table, robot: Robot, demos: Demonstrations) -> tuple[Float, Float]:
+    """``[ds] velocity_scale`` (times the URDF's velocity limits, default 1)
+    and ``acceleration_limit`` (rad/s^2: one number, one per joint, or
+    "demonstrations": :data:`ACCELERATION_FACTOR` times their peak)."""
+    scale = t.positive("velocity_scale", 1.0)
+    if scale > 1.0:
+        raise t.error("velocity_scale", f"expected a number in (0, 1] (a share of the URDF's limits), got {scale!r}")
+    velocity = scale * robot.velocity_limits
+    value = t.raw("acceleration_limit") if t.has("acceleration_limit") else "demonstrations"
+    if value == "demonstrations":
+        peak = peak_acceleration(demos)
+        if not peak > 0:
+            raise t.error("acceleration_limit", "the demonstrations never accelerate; give a number (rad/s^2)")
+        acceleration = np.full(robot.dof, ACCELERATION_FACTOR * peak)
+    elif isinstance(value, list):
+        acceleration = t.vector("acceleration_limit", robot.dof, what=f" (rad/s^2, one per joint {robot.joint_names})")
+    else:
+        acceleration = np.full(robot.dof, t.positive("acceleration_limit"))
+    if not (acceleration > 0).all():
+        raise t.error("acceleration_limit", f"expected positive numbers, got {acceleration.tolist()}")
+    return velocity, acceleration
 
 
 def _model(t: Table, demos: Demonstrations, duration: float) -> GMR:
@@ -551,8 +589,9 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
     task_t = Table(file, "task", data.get("task", {}))
     duration = task_t.positive("duration", demos.mean_duration)
     ds_t = Table(file, "ds", data.get("ds", {}))
+    velocity, acceleration = _motion_limits(ds_t, robot, demos)
     try:
-        ds_cfg = build_table(DSConfig, "ds", ds_t.data)
+        ds_cfg = build_table(DSConfig, "ds", {k: v for k, v in ds_t.data.items() if k not in MOTION_KEYS})
     except ConfigError as exc:
         raise TaskFileError(f"{file}: {exc}") from None
     try:
@@ -564,6 +603,8 @@ def load_task(path: str | os.PathLike[str]) -> TaskSetup:
             robot=robot,
             contact=ds_cfg.contact,
             gamma_power=ds_cfg.gamma_power,
+            velocity_limits=velocity,
+            acceleration_limits=acceleration,
         )
     except ValueError as exc:  # a rate too fast for dt, a duration shorter than dt or of too many steps
         raise TaskFileError(f"{file}: [ds] / [task] duration / [demonstrations] dt: {exc}") from None

@@ -196,14 +196,17 @@ OUTPUTS = ("settings.json", "summary.json", "trajectory.csv", "trajectory.json",
 FIGURES = ("paths.png", "paths.pdf", "joints.png", "joints.pdf")
 
 
-def companion(setup: TaskSetup, chosen: LearningResult, report: dict[str, Any]) -> dict[str, Any]:
+def companion(setup: TaskSetup, chosen: LearningResult, traj: Trajectory, report: dict[str, Any]) -> dict[str, Any]:
     """What ``trajectory.csv`` holds and how good it is, for whoever sends it
-    to a robot: its columns and units, step, joint limits, whether it solved
-    the task, the hand's final distance and the clearance per obstacle."""
+    to a robot: its columns and units, step, joint limits, the motion limits
+    it keeps, the tail that brings it to rest, whether it solved the task,
+    the hand's final distance and the clearance per obstacle."""
     robot = setup.task.robot
     assert robot is not None
     names = setup.joint_names
-    traj = chosen.ds_trajectory
+    ds = setup.task.ds
+    tail = len(traj.times) - len(chosen.ds_trajectory.times)
+    dt = float(ds.dt)
     return {
         "file": "trajectory.csv",
         "columns": ["t", *names, *(f"{n}_velocity" for n in names)],
@@ -213,6 +216,12 @@ def companion(setup: TaskSetup, chosen: LearningResult, report: dict[str, Any]) 
         "samples": len(traj.times),
         "joint_names": names,
         "joint_limits": robot.joint_limits.tolist(),
+        "velocity_limits": None if ds.velocity_limits is None else [_finite(v) for v in ds.velocity_limits],
+        "acceleration_limits": None if ds.acceleration_limits is None else [_finite(a) for a in ds.acceleration_limits],
+        "settle_time_s": tail * dt,
+        "settle_blocked_steps": int(traj.blocked[len(chosen.ds_trajectory.blocked) :].sum()),
+        "final_speed": float(np.abs(traj.velocities[-1]).max()),
+        "peak_acceleration": float(np.abs(np.diff(traj.velocities, axis=0)).max() / dt),
         "success": bool(chosen.success),
         "final_distance_rad": report["final_distance_rad"],
         "hand_distance_m": report["hand_distance_m"],
@@ -220,6 +229,11 @@ def companion(setup: TaskSetup, chosen: LearningResult, report: dict[str, Any]) 
         "clearances": report["clearances"],
         "peak_velocity": np.abs(traj.velocities).max(axis=0).tolist(),
     }
+
+
+def _finite(v: float) -> float | None:
+    """A bound for JSON: None where there is none."""
+    return float(v) if np.isfinite(v) else None
 
 
 def _check_outputs(setup: TaskSetup, out: Path, figures: bool) -> None:
@@ -322,7 +336,9 @@ def learn_task(
     best = best_learner(results)
     chosen = results[best]
     names = setup.joint_names
-    chosen.ds_trajectory.to_csv(out / "trajectory.csv", names)
+    # what goes to the robot ends at rest: the attractor's tail after T
+    exported = setup.task.ds.settle(chosen.ds_trajectory, robot=setup.task.robot, scene=setup.task.scene)
+    exported.to_csv(out / "trajectory.csv", names)
     setup.model.save(out / "model.npz")
     write_npz(
         out / "learners.npz",
@@ -375,7 +391,7 @@ def learn_task(
         },
         "settings": setup.settings,
     }
-    write_json(out / "trajectory.json", companion(setup, chosen, per[best]), strict=True)
+    write_json(out / "trajectory.json", companion(setup, chosen, exported, per[best]), strict=True)
     write_json(out / "summary.json", summary, strict=True)  # the results are safe before the figures
     if figures:
         from ..views import drawing, task_figures

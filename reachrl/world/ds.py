@@ -108,6 +108,25 @@ class Trajectory:
         return write_text(path, "\n".join(lines) + "\n")
 
 
+#: A joint slower than this counts as at rest, rad/s (m/s): a controller's
+#: "stopped" threshold is of this order, far below what the examples'
+#: demonstrations move at (0.24-0.66 rad/s).
+REST_SPEED = 0.005
+#: The longest tail :meth:`DynamicalSystem.settle` adds, seconds.
+MAX_SETTLE_TIME = 2.0
+
+
+def _bounds(value: ArrayLike | float | None, name: str, s: int) -> Float | None:
+    """Per-joint positive bounds from one value or ``s`` (``inf``: none)."""
+    if value is None:
+        return None
+    a = np.asarray(value, dtype=np.float64)
+    a = np.full(s, float(a)) if a.ndim == 0 else a
+    if a.shape != (s,) or not bool(np.all(a > 0)):  # NaN fails too
+        raise ValueError(f"{name} must be one positive number or {s} (inf: none), got {np.asarray(value).tolist()}")
+    return a
+
+
 class DynamicalSystem:
     """The modulated spring-damper system that reproduces a reaching movement.
 
@@ -136,6 +155,17 @@ class DynamicalSystem:
     gamma_power : float
         Exponent ``p`` of the modulation's weight ``((T - t)/T)^p`` (eq 11:
         2, the default), in [0.25, 16].
+    velocity_limits : (s,) array_like, optional
+        Each joint's largest executed speed (rad/s; ``inf``: none). The
+        paper's system has none; a robot's are its URDF's
+        (:attr:`Robot.velocity_limits`).
+    acceleration_limits : float or (s,) array_like, optional
+        Each joint's largest executed acceleration (rad/s^2), one value for
+        all or one per joint. With it a movement from rest starts at most
+        ``a dt`` fast. Both bound the velocity the system executes, inside
+        the rollout: ``v = clamp(L vd, v_prev -+ a dt)``, then ``clamp(v,
+        -+ v_max)``, so collision tests, rewards and the exported
+        trajectory see the movement a controller would follow.
     """
 
     def __init__(
@@ -149,6 +179,8 @@ class DynamicalSystem:
         dof: int | None = None,
         robot: Robot | None = None,
         gamma_power: float = _DS["gamma_power"],
+        velocity_limits: ArrayLike | None = None,
+        acceleration_limits: ArrayLike | float | None = None,
     ) -> None:
         if joint_limits is None and robot is not None:
             joint_limits = robot.joint_limits
@@ -164,9 +196,23 @@ class DynamicalSystem:
             if dof is not None and int(dof) != lim.shape[0]:
                 raise ValueError(f"dof={dof} disagrees with joint_limits of {lim.shape[0]} joints")
             lower, upper = lim[:, 0], lim[:, 1]
+        s = len(lower)
+        vel = _bounds(velocity_limits, "velocity_limits", s)
+        acc = _bounds(acceleration_limits, "acceleration_limits", s)
         self._core = _core.DynamicalSystem(
-            float(alpha), float(beta), float(dt), float(duration), list(lower), list(upper), contact, float(gamma_power)
+            float(alpha),
+            float(beta),
+            float(dt),
+            float(duration),
+            list(lower),
+            list(upper),
+            contact,
+            float(gamma_power),
+            None if vel is None else vel.tolist(),
+            None if acc is None else acc.tolist(),
         )
+        self.velocity_limits: Float | None = vel
+        self.acceleration_limits: Float | None = acc
         self.gamma_power = float(gamma_power)
         self.alpha, self.beta, self.dt, self.duration = float(alpha), float(beta), float(dt), float(duration)
         self.contact: ContactModel = contact
@@ -178,7 +224,19 @@ class DynamicalSystem:
         # The core object stays in this process; another one rebuilds it.
         return (
             DynamicalSystem,
-            (self.alpha, self.beta, self.dt, self.duration, self.joint_limits, self.contact, None, None, self.gamma_power),
+            (
+                self.alpha,
+                self.beta,
+                self.dt,
+                self.duration,
+                self.joint_limits,
+                self.contact,
+                None,
+                None,
+                self.gamma_power,
+                self.velocity_limits,
+                self.acceleration_limits,
+            ),
         )
 
     @property
@@ -231,6 +289,50 @@ class DynamicalSystem:
             start_a, goal_a, mod, mode, None if robot is None else robot._core, None if scene is None else scene._core
         )
         return Trajectory(self.times, positions, velocities, blocked, goal_a)
+
+    def settle(
+        self,
+        traj: Trajectory,
+        rest_speed: float = REST_SPEED,
+        max_time: float = MAX_SETTLE_TIME,
+        robot: Robot | None = None,
+        scene: Scene | None = None,
+    ) -> Trajectory:
+        """``traj`` brought to rest: at its end the modulation's weight is 0
+        and the attractor alone acts, but the arm may still move; the tail
+        continues eq 8-9 (joint-limit factor, clamp and motion limits
+        included, collision-tested with ``robot`` and ``scene``) until every
+        joint is slower than ``rest_speed`` (rad/s), for at most
+        ``max_time`` seconds. A blocked step stops the arm there.
+
+        Returns
+        -------
+        Trajectory
+            ``traj`` with the tail appended (times continue by ``dt``).
+        """
+        if scene is not None and robot is None:
+            raise ValueError("a scene needs the robot whose links it tests: pass robot=")
+        if not (np.isfinite(max_time) and max_time >= 0):
+            raise ValueError(f"max_time must be a non-negative number of seconds, got {max_time!r}")
+        steps = int(round(max_time / self.dt))
+        p, v, b = self._core.settle(
+            np.ascontiguousarray(traj.positions[-1]),
+            np.ascontiguousarray(traj.velocities[-1]),
+            np.ascontiguousarray(traj.goal),
+            float(rest_speed),
+            steps,
+            None if robot is None else robot._core,
+            None if scene is None else scene._core,
+        )
+        n = len(traj.times)
+        times = np.arange(n + len(p), dtype=np.float64) * self.dt
+        return Trajectory(
+            times,
+            np.vstack([traj.positions, p]),
+            np.vstack([traj.velocities, v]),
+            np.concatenate([traj.blocked, b]),
+            traj.goal,
+        )
 
     def rollout_many(
         self,

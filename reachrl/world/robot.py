@@ -217,6 +217,11 @@ class Robot:
         """``(dof, 2)`` array of ``[lower, upper]`` (infinite for continuous joints)."""
         return np.column_stack([self._core.lower, self._core.upper])
 
+    @property
+    def velocity_limits(self) -> Float:
+        """Each joint's URDF ``<limit velocity>`` (rad/s or m/s; ``inf`` where none is given)."""
+        return np.asarray(self._core.velocity_limits, dtype=np.float64)
+
     # -- kinematics ----------------------------------------------------------
     def _q(self, q: ArrayLike) -> Float:
         return as_array(q, "q", (self.dof,))

@@ -106,6 +106,9 @@ pub struct Chain {
     pub links: Vec<ChainLink>,
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
+    /// Each movable joint's `<limit velocity>` (rad/s or m/s; infinite when
+    /// the URDF gives none or 0).
+    pub velocity: Vec<f64>,
     pub tip_offset: Vector3<f64>,
     /// Links whose collision geometry was a mesh and is not tested.
     pub ignored_mesh_links: Vec<String>,

@@ -481,13 +481,19 @@ impl Chain {
             &mut ignored,
         )?];
         let mut joints = Vec::new();
-        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        let (mut lower, mut upper, mut velocity) = (Vec::new(), Vec::new(), Vec::new());
         let mut last_q_index: Option<usize> = None;
         for j in path {
             let (joint, limits) = chain_joint(j, lower.len())?;
             if let Some((lo, hi)) = limits {
                 lower.push(lo);
                 upper.push(hi);
+                let v = j.limit.velocity;
+                velocity.push(if v.is_finite() && v > 0.0 {
+                    v
+                } else {
+                    f64::INFINITY
+                });
                 last_q_index = joint.q_index;
             }
             joints.push(joint);
@@ -514,6 +520,7 @@ impl Chain {
             links,
             lower,
             upper,
+            velocity,
             tip_offset: Vector3::from(off),
             ignored_mesh_links: ignored,
             attached,

@@ -50,7 +50,7 @@ fn contiguous<'a>(name: &str, a: &'a PyReadonlyArrayDyn<'_, f64>) -> PyResult<&'
 #[pymethods]
 impl PyDynamicalSystem {
     #[new]
-    #[pyo3(signature = (alpha, beta, dt, duration, lower, upper, contact, gamma_power=ds::QUADRATIC))]
+    #[pyo3(signature = (alpha, beta, dt, duration, lower, upper, contact, gamma_power=ds::QUADRATIC, velocity_limits=None, acceleration_limits=None))]
     #[allow(clippy::too_many_arguments)] // the arguments are the Python call's
     fn new(
         alpha: f64,
@@ -61,6 +61,8 @@ impl PyDynamicalSystem {
         upper: Vec<f64>,
         contact: &str,
         gamma_power: f64,
+        velocity_limits: Option<Vec<f64>>,
+        acceleration_limits: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         let params = DsParams {
             alpha,
@@ -70,7 +72,17 @@ impl PyDynamicalSystem {
             gamma_power,
         };
         let limits = JointLimits::new(lower, upper).map_err(to_py)?;
-        let inner = DynamicalSystem::new(params, limits, choice(contact)?).map_err(to_py)?;
+        let s = limits.dof();
+        let mut inner = DynamicalSystem::new(params, limits, choice(contact)?).map_err(to_py)?;
+        if velocity_limits.is_some() || acceleration_limits.is_some() {
+            let unlimited = || vec![f64::INFINITY; s];
+            let motion = ds::MotionLimits::new(
+                velocity_limits.unwrap_or_else(unlimited),
+                acceleration_limits.unwrap_or_else(unlimited),
+            )
+            .map_err(to_py)?;
+            inner = inner.with_motion_limits(motion).map_err(to_py)?;
+        }
         Ok(Self { inner })
     }
 
@@ -118,6 +130,44 @@ impl PyDynamicalSystem {
             matrix(py, traj.positions, n, s)?,
             matrix(py, traj.velocities, n, s)?,
             PyArray1::from_vec(py, traj.blocked),
+        ))
+    }
+
+    /// The tail that brings a movement to rest from state `x` at velocity
+    /// `v`; returns (positions, velocities, blocked) of the tail.
+    #[pyo3(signature = (x, v, goal, rest_speed, max_steps, robot = None, scene = None))]
+    // The arguments are the Python call's.
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    fn settle<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray1<'py, f64>,
+        v: PyReadonlyArray1<'py, f64>,
+        goal: PyReadonlyArray1<'py, f64>,
+        rest_speed: f64,
+        max_steps: usize,
+        robot: Option<&PyRobot>,
+        scene: Option<&PyScene>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let (x, v, goal) = (slice("x", &x)?, slice("v", &v)?, slice("goal", &goal)?);
+        let tail = match checker(&self.inner, robot, scene)? {
+            Some(mut check) => self
+                .inner
+                .settle(x, v, goal, rest_speed, max_steps, &mut check),
+            None => self
+                .inner
+                .settle(x, v, goal, rest_speed, max_steps, &mut Unobstructed),
+        }
+        .map_err(to_py)?;
+        let (n, s) = (tail.len(), self.inner.dof());
+        Ok((
+            matrix(py, tail.positions, n, s)?,
+            matrix(py, tail.velocities, n, s)?,
+            PyArray1::from_vec(py, tail.blocked),
         ))
     }
 

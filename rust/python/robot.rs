@@ -411,6 +411,12 @@ impl PyRobot {
             .collect()
     }
 
+    /// Each joint's URDF velocity limit (infinite when none is given).
+    #[getter]
+    fn velocity_limits(&self) -> Vec<f64> {
+        self.arm.chain.velocity.clone()
+    }
+
     /// Links fixed to the base that carry collision shapes (never tested: they never move).
     #[getter]
     fn base_links(&self) -> Vec<String> {
