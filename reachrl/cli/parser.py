@@ -16,6 +16,7 @@ learning (Guenter, Hersch, Calinon & Billard 2007), on any URDF arm.
   reachrl view DIR         the arm in 3D, animated, in an HTML page
   reachrl demos inspect X  what recorded demonstrations hold (CSV, bag, task file)
   reachrl demos import BAG a ROS bag's joint states as a demonstration CSV
+  reachrl verify DIR       replay it in pybullet: contacts, clearance, limits
   reachrl export DIR       the learned movement for a controller (YAML, bag, CSV)
   reachrl demo box         one learner on the paper's box task, in seconds
   reachrl experiment fig7  a figure of the paper's section 3 (see below)
@@ -155,6 +156,23 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("result", metavar="RESULT", help="a result .npz file or a results folder")
     view.add_argument("--out", metavar="FILE.html", help="where the page goes (default: view.html beside RESULT)")
     view.set_defaults(func=task_commands.view)
+
+    ver = sub.add_parser(
+        "verify",
+        help="replay a learned movement in pybullet: contacts, clearance per obstacle, tracking, limits",
+        description=(
+            "Replay the trajectory reachrl learn wrote (RESULT: its --out folder) in pybullet, on the same URDF with "
+            "the same obstacles, under position control, the links off the chain (a gripper's fingers) held as the "
+            "task holds them. Report per obstacle the closest link and distance and any contact of the whole robot, "
+            "the largest tracking error, and every row beyond a joint's position, URDF velocity or the task's "
+            "acceleration limit; write verify.json. Exit 0 when there is no contact and no row beyond a limit, 1 "
+            "otherwise. Needs pip install 'reachrl[sim]'."
+        ),
+        formatter_class=_Formatter,
+    )
+    ver.add_argument("result", metavar="RESULT", help="a reachrl learn results folder")
+    ver.add_argument("--out", metavar="FILE.json", help="where the report goes (default RESULT/verify.json)")
+    ver.set_defaults(func=task_commands.verify)
 
     demos = sub.add_parser(
         "demos",

@@ -50,7 +50,7 @@ def check(args: argparse.Namespace) -> int:
     if rep.blocked_steps:
         print(
             f"    BLOCKED at {rep.blocked_steps} of {task.ds.n_samples - 1} steps, first at t = {rep.first_blocked_time:.2f} s "
-            f"(nearest obstacle: {rep.nearest_obstacle})"
+            f"(nearest obstacle: {rep.nearest_obstacle}, to {rep.nearest_link})"
         )
     else:
         print("    never blocked")
@@ -137,3 +137,34 @@ def view(args: argparse.Namespace) -> int:
     size = out.stat().st_size / 1e6
     print(f"wrote {out} ({len(views)} view{'s' if len(views) > 1 else ''}, {size:.1f} MB): open it in a browser")
     return 0
+
+
+def verify(args: argparse.Namespace) -> int:
+    from .._io import write_json
+    from ..taskfile.verify import verify as replay
+
+    rep = replay(args.result)
+    out = Path(args.out or Path(args.result) / "verify.json")
+    print(f"{args.result}: replayed {rep.rows} rows in pybullet under position control")
+    for o in rep.obstacles:
+        where = (
+            f"{1000 * o['distance_m']:.1f} mm ({o['link']}, t = {o['time_s']:.2f} s)"
+            if o["distance_m"] is not None
+            else "> 500 mm"
+        )
+        touched = (
+            f"; CONTACT at {len(o['contacts'])} rows, first t = {o['contacts'][0]['time_s']:.2f} s {o['contacts'][0]['links']}"
+            if o["contacts"]
+            else ""
+        )
+        print(f"  {o['name']:<12} closest {where}{touched}")
+    print(f"  tracking error at most {rep.tracking_error:.2e} rad")
+    if rep.limit_violations:
+        first = rep.limit_violations[0]
+        what = f"{first['joint']} {first['what']} {first['value']:.4g} beyond {first['limit']:.4g}"
+        print(f"  {len(rep.limit_violations)} row(s) beyond a limit; first row {first['row']}: {what}")
+    else:
+        print("  every row within the joints' position, velocity and acceleration limits")
+    write_json(out, {"result": str(args.result), **rep.to_dict()}, strict=True)
+    print(f"  {'OK' if rep.ok else 'NOT OK'}; report {out}")
+    return 0 if rep.ok else 1

@@ -43,6 +43,8 @@ class PathReport:
         When the first blocked step happened (s).
     nearest_obstacle : str or None
         The obstacle nearest the arm at that step.
+    nearest_link : str or None
+        The link nearest it there.
     forbidden_steps : int
         Samples with the hand inside a forbidden volume.
     first_forbidden_time : float or None
@@ -65,6 +67,7 @@ class PathReport:
     blocked_steps: int
     first_blocked_time: float | None
     nearest_obstacle: str | None
+    nearest_link: str | None
     forbidden_steps: int
     first_forbidden_time: float | None
     min_clearance: float
@@ -94,10 +97,11 @@ def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
     assert robot is not None
     times = task.ds.times
     blocked = np.flatnonzero(traj.blocked)
-    nearest = None
-    if len(blocked) and scene.obstacles:
-        q = traj.positions[blocked[0]]
-        nearest = min(scene.obstacles, key=lambda o: float(robot.distance(q, Scene([o])))).name
+    nearest = nearest_link = None
+    if len(blocked) and scene.obstacles and robot.collision_links:
+        d = robot.link_distances(traj.positions[blocked[0]], scene)[0]  # (links, obstacles)
+        link, ob = (int(i) for i in np.unravel_index(int(np.argmin(d)), d.shape))
+        nearest, nearest_link = scene.obstacles[ob].name, robot.collision_links[link]
     hands = robot.hand_position(traj.positions)
     inside = np.array([scene.in_forbidden(h) for h in hands]) if scene.forbidden else np.zeros(len(hands), bool)
     clearance = np.asarray(robot.distance(traj.positions, scene)) if scene.obstacles else np.full(len(hands), np.inf)
@@ -108,6 +112,7 @@ def path_report(setup: TaskSetup, traj: Trajectory) -> PathReport:
         blocked_steps=len(blocked),
         first_blocked_time=float(times[blocked[0]]) if len(blocked) else None,
         nearest_obstacle=nearest,
+        nearest_link=nearest_link,
         forbidden_steps=int(inside.sum()),
         first_forbidden_time=float(times[np.argmax(inside)]) if inside.any() else None,
         min_clearance=float(clearance[i]),
