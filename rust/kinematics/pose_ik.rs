@@ -194,8 +194,12 @@ impl Chain {
                 && e.fixed_rows::<3>(3).norm() < w * opts.angle_tolerance
         };
         let mut iterations = opts.solver.max_iterations;
+        // With a rest posture the solve goes on inside the tolerance while the
+        // pull still moves the arm: the answer is where it settles, so that
+        // the next sample of a path does not take up the remaining drift.
+        let mut moved = f64::INFINITY;
         for it in 0..opts.solver.max_iterations {
-            if within(&err) {
+            if within(&err) && (gain == 0.0 || moved < opts.solver.tolerance) {
                 iterations = it;
                 break;
             }
@@ -213,7 +217,12 @@ impl Chain {
                 *x = (q[c] + work.jac[c].dot(&y) + pull(c)).clamp(self.lower[c], self.upper[c]);
             }
             let trial_err = self.pose_error(target, &work.trial, w, &mut work.poses);
-            if trial_err.norm() < err.norm() {
+            if trial_err.norm() < err.norm() || (gain > 0.0 && within(&trial_err)) {
+                moved = q
+                    .iter()
+                    .zip(&work.trial)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
                 q.copy_from_slice(&work.trial);
                 err = trial_err;
                 lambda = (lambda * 0.5).max(opts.solver.damping);
