@@ -122,9 +122,8 @@ def main() -> int:
                 results[f"{name}, {variant}"] = row
                 print(f"{name}, {variant}: {row['solved']}/{row['learners']}, median {row['median_trials']:g}", flush=True)
     print()
-    print(
-        "| task, system | solved | median trials | max v / v_limit | max a / a_limit | first step | final speed | hand at the end | pybullet |"
-    )
+    columns = ["solved", "median trials", "max v / v_limit", "max a / a_limit", "first step", "final speed", "hand at the end"]
+    print("| task, system | " + " | ".join(columns) + " | pybullet |")
     print("|---|---|---|---|---|---|---|---|---|")
     for key, row in results.items():
         d = [x for x in row["learners_detail"] if x["success"]]  # what would go to the robot
