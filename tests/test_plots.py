@@ -1,5 +1,7 @@
 """Figures are drawn and saved as real image files."""
 
+from pathlib import Path
+
 import matplotlib.image as mpimg
 import numpy as np
 from problems import make_demos
@@ -31,3 +33,24 @@ def test_fig4_and_fig5(tmp_path):
     assert max(y5) == 1.0 and 0.03 < y5[0] < 0.04
     for name in ["fig4.png", "fig4.pdf", "fig5.png", "fig5.pdf"]:
         assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_the_task_figure_says_which_side_of_each_obstacle_the_path_passes():
+    from dataclasses import replace
+
+    from reachrl import Box, Scene, load_task
+    from reachrl.views.task_figures import passing_notes, task_paths
+
+    setup = load_task(Path(__file__).resolve().parents[1] / "examples" / "tasks" / "arm7.toml")
+    task = setup.task
+    traj = task.rollout()
+    hands = task.robot.hand_position(traj.positions)
+    mid = hands[len(hands) // 2]
+    # a small box well below the middle of the path, and one well on its -x side
+    below = Box(mid - [0.0, 0.0, 0.25], [0.04, 0.04, 0.04], name="below")
+    aside = Box(mid - [0.25, 0.0, 0.0], [0.04, 0.04, 0.04], name="aside")
+    notes = passing_notes(replace(task, scene=Scene([below, aside])), traj.positions)
+    assert notes[0].startswith("learned path nearest below:") and notes[0].endswith("the hand above it")
+    assert notes[1].endswith("the hand on its +x side")
+    fig = task_paths(task, traj, traj)
+    assert any("learned path nearest block" in t.get_text() for t in fig.texts)

@@ -77,6 +77,25 @@ def test_the_page_is_self_contained_and_small(learned, tmp_path):
     assert path.stat().st_size < 8e6  # plotly.js (about 4.7 MB) and a 100-step result
 
 
+def test_pages_can_share_plotly_js_or_take_it_from_the_cdn(learned, tmp_path):
+    from plotly.offline import get_plotlyjs, get_plotlyjs_version
+
+    task, result = learned
+    fig = view(task, result)
+    inline = save_view(fig, tmp_path / "inline.html").stat().st_size
+    cdn = save_view(fig, tmp_path / "cdn.html", plotly_js="cdn")
+    assert f'src="https://cdn.plot.ly/plotly-{get_plotlyjs_version()}.min.js"' in cdn.read_text()
+    shared = [save_view(fig, tmp_path / "pages" / f"p{i}.html", plotly_js="file") for i in range(2)]
+    assert (tmp_path / "pages" / "plotly.min.js").read_text() == get_plotlyjs()
+    assert all('src="plotly.min.js"' in p.read_text() for p in shared)
+    assert inline - shared[0].stat().st_size > 4e6  # the pages no longer carry plotly.js each
+    with pytest.raises(ValueError, match="plotly_js must be one of"):
+        save_view(fig, tmp_path / "x.html", plotly_js="web")
+    if CHROMIUM is not None:  # the page with the shared file draws offline
+        shot, log = _open(shared[1], "l0", tmp_path)
+        assert (shot[..., :3] < 0.95).any(axis=-1).mean() > 0.02, log
+
+
 def _open(page: Path, frame: str, tmp_path: Path) -> tuple[np.ndarray, str]:
     shot = tmp_path / f"shot_{frame}.png"
     cmd = [

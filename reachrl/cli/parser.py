@@ -155,6 +155,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     view.add_argument("result", metavar="RESULT", help="a result .npz file or a results folder")
     view.add_argument("--out", metavar="FILE.html", help="where the page goes (default: view.html beside RESULT)")
+    view.add_argument(
+        "--plotly-js",
+        choices=["inline", "cdn", "file"],
+        default="inline",
+        help="inline: plotly.js bundled, the page opens anywhere (default: 4.8 MB of plotly.js in every page); "
+        "cdn: loaded from plotly's CDN (a small page that needs the network); file: a shared plotly.min.js beside "
+        "the page (small pages, offline)",
+    )
     view.set_defaults(func=task_commands.view)
 
     ver = sub.add_parser(

@@ -133,7 +133,7 @@ def view(args: argparse.Namespace) -> int:
 
     views, title = views_of(args.result)
     out = Path(args.out or (Path(args.result) if Path(args.result).is_dir() else Path(args.result).parent) / "view.html")
-    save_view(views, out, title=title)
+    save_view(views, out, title=title, plotly_js=args.plotly_js)
     size = out.stat().st_size / 1e6
     print(f"wrote {out} ({len(views)} view{'s' if len(views) > 1 else ''}, {size:.1f} MB): open it in a browser")
     return 0

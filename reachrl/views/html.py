@@ -308,7 +308,7 @@ def _still() -> dict[str, Any]:
 # -- the page ----------------------------------------------------------------------
 _PAGE = """<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{title}</title>
-<script>{plotly_js}</script>
+{plotly_script}
 <style>body{{font-family:sans-serif;margin:8px}} #pick{{font-size:15px;margin:4px 0 8px}}</style>
 </head><body>
 <div>{picker}</div>
@@ -336,17 +336,37 @@ show(first).then(() => {{
 """
 
 
-def page(views: Mapping[str, go.Figure], title: str = "reachrl view") -> str:
-    """A self-contained HTML page showing ``views`` (label -> figure) with a
-    selector when there are several; plotly.js is bundled.
+#: Where a page takes plotly.js from: bundled in the page (self-contained,
+#: the default), plotly's CDN (a small page that needs the network), or a
+#: shared ``plotly.min.js`` beside the page (small pages that open offline).
+PLOTLY_JS = ("inline", "cdn", "file")
+#: The file ``plotly_js="file"`` writes beside the page.
+PLOTLY_FILE = "plotly.min.js"
+
+
+def _plotly_script(plotly_js: str) -> str:
+    from plotly.offline import get_plotlyjs, get_plotlyjs_version
+
+    if plotly_js == "inline":
+        return f"<script>{get_plotlyjs()}</script>"
+    if plotly_js == "cdn":
+        return f'<script src="https://cdn.plot.ly/plotly-{get_plotlyjs_version()}.min.js" charset="utf-8"></script>'
+    if plotly_js == "file":
+        return f'<script src="{PLOTLY_FILE}" charset="utf-8"></script>'
+    raise ValueError(f"plotly_js must be one of {list(PLOTLY_JS)}, got {plotly_js!r}")
+
+
+def page(views: Mapping[str, go.Figure], title: str = "reachrl view", plotly_js: str = "inline") -> str:
+    """An HTML page showing ``views`` (label -> figure) with a selector when
+    there are several; plotly.js bundled (``plotly_js="inline"``, the
+    default: the page opens anywhere), from plotly's CDN (``"cdn"``) or from
+    a ``plotly.min.js`` beside the page (``"file"``).
 
     Returns
     -------
     str
     """
     from html import escape
-
-    from plotly.offline import get_plotlyjs
 
     if not views:
         raise ValueError("a page needs at least one view")
@@ -359,7 +379,7 @@ def page(views: Mapping[str, go.Figure], title: str = "reachrl view") -> str:
         options = "".join(f'<option value="{escape(k)}">{escape(k)}</option>' for k in views)
         picker = f'<label>view: <select id="pick">{options}</select></label>'
     views_json = _script_json(json.dumps(data, separators=(",", ":")))
-    return _PAGE.format(title=escape(title), plotly_js=get_plotlyjs(), picker=picker, views=views_json)
+    return _PAGE.format(title=escape(title), plotly_script=_plotly_script(plotly_js), picker=picker, views=views_json)
 
 
 def _script_json(text: str) -> str:
@@ -372,18 +392,33 @@ def _script_json(text: str) -> str:
     return text
 
 
-def save_view(views: go.Figure | Mapping[str, go.Figure], path: str | os.PathLike[str], title: str = "reachrl view") -> Path:
-    """Write the page of one figure or of several (label -> figure), atomically.
+def save_view(
+    views: go.Figure | Mapping[str, go.Figure],
+    path: str | os.PathLike[str],
+    title: str = "reachrl view",
+    plotly_js: str = "inline",
+) -> Path:
+    """Write the page of one figure or of several (label -> figure),
+    atomically; with ``plotly_js="file"`` also ``plotly.min.js`` beside it
+    (written once, kept when it is already plotly's).
 
     Returns
     -------
     Path
-        The file written.
+        The page written.
     """
     import plotly.graph_objects as go
 
     figures = {title: views} if isinstance(views, go.Figure) else dict(views)
-    return write_text(path, page(figures, title))
+    text = page(figures, title, plotly_js)
+    if plotly_js == "file":
+        from plotly.offline import get_plotlyjs
+
+        shared = Path(path).parent / PLOTLY_FILE
+        js = get_plotlyjs()
+        if not shared.is_file() or shared.stat().st_size != len(js.encode()) or shared.read_text() != js:
+            write_text(shared, js)
+    return write_text(path, text)
 
 
 # -- what the commands wrote ---------------------------------------------------

@@ -70,10 +70,46 @@ def task_paths(
     ax.set_zlabel("z [m]")
     ax.set_title(title or f"{task.name}: hand paths")
     ax.legend(loc="upper left", fontsize=8)
+    # matplotlib draws 3D lines and surfaces in one order whatever the
+    # depth, so a path passing behind an obstacle is drawn over it: say in
+    # words which side the learned path passes each obstacle on
+    notes = passing_notes(task, learned.positions)
+    if notes:
+        fig.text(0.01, 0.01, "\n".join(notes), fontsize=7, va="bottom", ha="left")
     fig.tight_layout()
     if path is not None:
         save_figure(fig, path, tight=False)
     return fig
+
+
+def passing_notes(task: Task, positions: np.ndarray) -> list[str]:
+    """For each obstacle, where the hand is when the arm comes closest to it
+    along ``positions``: above, below, or beside it (the side along x or
+    y), with the clearance and the nearest link."""
+    robot, scene = task.robot, task.scene
+    if robot is None or scene is None or not scene.obstacles or not robot.collision_links:
+        return []
+    d = robot.link_distances(positions, scene)  # (N, links, obstacles)
+    hands = robot.hand_position(positions)
+    notes = []
+    for o, ob in enumerate(scene.obstacles):
+        n, link = np.unravel_index(int(np.argmin(d[:, :, o])), d[:, :, o].shape)
+        # the hand's offset from the centre, in units of the obstacle's half-size along each axis
+        offset = (hands[n] - np.asarray(ob.center, dtype=float)) / _half_size(ob)
+        axis = int(np.argmax(np.abs(offset)))
+        side = {2: ("above it", "below it"), 0: ("on its +x side", "on its -x side"), 1: ("on its +y side", "on its -y side")}
+        where = side[axis][0 if offset[axis] > 0 else 1]
+        gap = f"{1000 * d[n, link, o]:.1f} mm ({robot.collision_links[int(link)]})"
+        notes.append(f"learned path nearest {ob.name}: {gap}, t = {n * task.ds.dt:.2f} s, the hand {where}")
+    return notes
+
+
+def _half_size(shape: Any) -> np.ndarray:
+    """Half the extent of an obstacle along x, y and z (unrotated)."""
+    if hasattr(shape, "size"):
+        return np.asarray(shape.size, dtype=float) / 2
+    r = float(shape.radius)
+    return np.array([r, r, r + float(getattr(shape, "length", 0.0)) / 2])
 
 
 def joint_angles(
