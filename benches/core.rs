@@ -158,7 +158,7 @@ fn nac(c: &mut Criterion) {
     c.bench_function("nac_1000_trials_box", |b| {
         b.iter(|| {
             let learner = Learner::new(&task, &cfg).unwrap();
-            black_box(learner.run(3, 0, &p, &stop).trials)
+            black_box(learner.run(3, 0, &p, &stop, None).trials)
         })
     });
     let cfg = NacConfig::default();

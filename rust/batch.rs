@@ -41,6 +41,8 @@ pub struct Batch {
     trials_done: Padded<AtomicU64>,
     learners_done: Padded<AtomicUsize>,
     cancel: Padded<AtomicBool>,
+    /// In a race: the smallest key of a success so far (`u64::MAX`: none yet).
+    race: Option<Padded<AtomicU64>>,
     results: Mutex<Vec<Option<LearningResult>>>,
     /// Indices of finished learners not yet taken, in finishing order.
     finished: Mutex<Vec<usize>>,
@@ -59,8 +61,35 @@ impl Batch {
             trials_done: Padded(AtomicU64::new(0)),
             learners_done: Padded(AtomicUsize::new(0)),
             cancel: Padded(AtomicBool::new(false)),
+            race: None,
             results: Mutex::new(vec![None; n]),
             finished: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// The jobs as a race: every learner stops once it can no longer be the
+    /// success of fewest trials (ties to the lowest learner index); the
+    /// winner's result is the same whatever the threads or the timing.
+    pub fn racing(mut self) -> Result<Self, Error> {
+        if let Some(j) = self.jobs.iter().find(|j| j.learner >= 1 << 32) {
+            return Err(invalid(format!(
+                "a race numbers its learners below 2^32, got learner {}",
+                j.learner
+            )));
+        }
+        self.race = Some(Padded(AtomicU64::new(u64::MAX)));
+        Ok(self)
+    }
+
+    /// The winner of a race: the index of the finished success of fewest
+    /// trials, ties to the lowest learner index (None: no success, or not a race).
+    pub fn winner(&self) -> Option<usize> {
+        let best = self.race.as_ref()?.load(Ordering::Relaxed);
+        (best != u64::MAX).then(|| {
+            self.jobs
+                .iter()
+                .position(|j| j.learner == (best & 0xffff_ffff))
+                .unwrap_or(0)
         })
     }
 
@@ -102,8 +131,14 @@ impl Batch {
                     }
                     // Validated in `new`, so building the learner cannot fail here.
                     if let Ok(learner) = Learner::new(&job.task, &job.config) {
-                        let result =
-                            learner.run(job.seed, job.learner, &self.trials_done, &self.cancel);
+                        let race = self.race.as_ref().map(|r| &r.0);
+                        let result = learner.run(
+                            job.seed,
+                            job.learner,
+                            &self.trials_done,
+                            &self.cancel,
+                            race,
+                        );
                         if !result.cancelled {
                             self.results.lock().unwrap_or_else(|p| p.into_inner())[i] =
                                 Some(result);
@@ -214,6 +249,23 @@ mod tests {
         assert_eq!(got, (0..6).collect::<Vec<_>>());
         assert!(batch.take_finished().is_empty());
         assert!(batch.take_results().iter().all(|r| r.is_none()));
+    }
+
+    #[test]
+    fn a_race_is_won_by_the_fewest_trials_whatever_the_threads() {
+        let all = run(jobs(), 1);
+        let key = |r: &LearningResult, i: usize| crate::nac::race_key(r.trials, i as u64);
+        let expected = (0..all.len()).min_by_key(|&i| key(&all[i], i)).unwrap();
+        for threads in [1, 2, 3] {
+            let batch = Batch::new(jobs()).unwrap().racing().unwrap();
+            batch.run(Some(threads)).unwrap();
+            let winner = batch.winner().unwrap();
+            assert_eq!(winner, expected);
+            let results = batch.take_results();
+            let won = results[winner].as_ref().unwrap();
+            assert_eq!(won.rewards, all[winner].rewards);
+            assert_eq!(won.means, all[winner].means);
+        }
     }
 
     #[test]

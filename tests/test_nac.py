@@ -187,3 +187,25 @@ def test_values_that_cannot_work_are_refused_with_the_bound(blocked_reach):
         reachrl.DynamicalSystem(alpha=1e9, beta=1e9, dof=2)
     with pytest.raises(ValueError, match=r"beta \* dt must be at most 1"):
         reachrl.DynamicalSystem(alpha=10.0, beta=60.0, dof=2)
+
+
+# -- a race of learners (beyond the paper) -----------------------------------------
+def test_a_race_returns_the_success_of_fewest_trials_whatever_the_threads(blocked_reach):
+    config = NACConfig(max_trials=400)
+    alone = learn_many(blocked_reach, config, seed=5, learners=list(range(3, 9)), threads=2)
+    solved = [(r.trials, 3 + i) for i, r in enumerate(alone) if r.success]
+    assert solved, "the race needs a success to be judged"
+    trials, winner = min(solved)
+    for threads in (1, 2):
+        r = learn(blocked_reach, config, seed=5, learner=3, race=6, threads=threads)
+        assert r.success and r.trials == trials and r.learner == winner
+        np.testing.assert_array_equal(r.means, alone[winner - 3].means)
+        np.testing.assert_array_equal(r.rewards, alone[winner - 3].rewards)
+
+
+def test_bad_races_are_refused(blocked_reach):
+    for race, match in ((0, "race must be a number of learners"), (True, "race must be"), (2.5, "race must be")):
+        with pytest.raises(ValueError, match=match):
+            learn(blocked_reach, race=race)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="race runs NAC learners"):
+        learn(blocked_reach, race=2, method="pibb")

@@ -33,6 +33,8 @@ def learn(
     learner: int = 0,
     method: Method = "nac",
     settings: MethodConfig | None = None,
+    race: int | None = None,
+    threads: int | None = None,
 ) -> LearningResult:
     """Run one learner on ``task`` with the GIL released.
 
@@ -45,6 +47,13 @@ def learn(
     configured by ``settings`` (its ``PIBBConfig``, ``PoWERConfig`` or
     ``CMAESConfig``; default: the method's defaults).
 
+    With ``race=N`` (NAC only), learners ``learner .. learner + N - 1`` run
+    in parallel on ``threads`` threads (None: all cores) and each stops once
+    it can no longer be the first to succeed; the result is the success of
+    fewest trials, ties to the lowest learner index, so it does not depend
+    on the threads or their timing: the quickest way to a clear path.
+    Without a success, the learner ending nearest the goal.
+
     Returns
     -------
     LearningResult
@@ -55,6 +64,14 @@ def learn(
     if not isinstance(task, Task):
         raise ValueError(f"task must be a reachrl.Task, got {type(task).__name__}")
     seed, learner = _seed(seed, "seed"), _seed(learner, "learner")
+    if race is not None:
+        if isinstance(race, bool) or not isinstance(race, int) or not 1 <= race <= 100_000:
+            raise ValueError(f"race must be a number of learners from 1 to 100000, got {race!r}")
+        if method != "nac" or settings is not None:
+            raise ValueError("race runs NAC learners; the black-box methods run one learner each")
+        if learner + race > 2**32:
+            raise ValueError(f"a race numbers its learners below 2**32; learner {learner} + race {race} is beyond")
+        return nac.race(task, config, seed, list(range(learner, learner + race)), threads)
     if method != "nac":
         return policy_search.search(task, config, method, settings, seed, learner)
     if settings is not None:

@@ -27,6 +27,40 @@ def run(task: Task, config: NACConfig, seed: int, learner: int) -> LearningResul
     return LearningResult._from_core(r, task, seed, learner)
 
 
+def race(task: Task, config: NACConfig, seed: int, learners: Sequence[int], threads: int | None) -> LearningResult:
+    """NAC learners ``learners`` on ``task`` advanced in parallel, each
+    stopping once it can no longer be the first to succeed: the success of
+    fewest trials, ties to the lowest learner index (the same whatever the
+    threads or timing). Without a success, the learner ending nearest the
+    goal.
+
+    Returns
+    -------
+    LearningResult
+    """
+    n = len(learners)
+    batch = _core.BatchRun(
+        [task._core(config)] * n,
+        [config._core()] * n,
+        [seed] * n,
+        list(learners),
+        None if threads is None else min(threads, n),
+        True,
+    )
+    try:
+        while not batch.wait(0.1):
+            pass
+    except KeyboardInterrupt:
+        batch.cancel()
+        batch.join()
+        raise Interrupted([]) from None
+    finished = dict(batch.join())
+    winner = batch.winner()
+    if winner is None:
+        winner = min(finished, key=lambda i: (finished[i].ds_distance, i))
+    return LearningResult._from_core(finished[winner], task, seed, learners[winner])
+
+
 def run_many(
     tasks: Sequence[Task],
     configs: Sequence[NACConfig],

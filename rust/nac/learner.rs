@@ -425,13 +425,20 @@ impl<'a> Learner<'a> {
         ))
     }
 
-    /// Learn until success, `max_trials`, reward convergence (if chosen) or a cancel request.
+    /// Learn until success, `max_trials`, reward convergence (if chosen) or a
+    /// cancel request. In a race (`race`: the smallest [`race_key`] of a
+    /// success so far, shared by the racing learners) the learner also
+    /// stops, as cancelled, once it can no longer win: when its next trial's
+    /// key exceeds that bound. The winner, the success of fewest trials
+    /// (ties to the lowest learner index), is never stopped, so it does not
+    /// depend on timing.
     pub fn run(
         mut self,
         seed: u64,
         learner: u64,
         progress: &AtomicU64,
         cancel: &AtomicBool,
+        race: Option<&AtomicU64>,
     ) -> LearningResult {
         let clock = Instant::now();
         let cfg = self.cfg;
@@ -448,13 +455,23 @@ impl<'a> Learner<'a> {
         let (r1, ds1) = self.evaluate();
         log.rewards.push(r1);
         log.record(1, r1, ds1);
+        let won = |trials: usize| {
+            if let Some(best) = race {
+                best.fetch_min(race_key(trials, learner), Ordering::Relaxed);
+            }
+        };
+        if success {
+            won(1);
+        }
         // Progress is shared by every worker: published in batches so the
         // counter's cache line is not passed between cores every trial.
         let mut unpublished = 1u64;
         let stop_on_success = cfg.stop == Stop::Distance;
         if !(success && stop_on_success) {
             for trial in 2..=cfg.max_trials {
-                if cancel.load(Ordering::Relaxed) {
+                let lost = race
+                    .is_some_and(|best| race_key(trial, learner) > best.load(Ordering::Relaxed));
+                if lost || cancel.load(Ordering::Relaxed) {
                     log.cancelled = true;
                     break;
                 }
@@ -474,6 +491,9 @@ impl<'a> Learner<'a> {
                 log.updates += 1;
                 self.task.basis.modulation_into(&self.theta, &mut self.m);
                 success = self.success_test();
+                if success {
+                    won(trial);
+                }
                 if success && stop_on_success {
                     let (r, ds) = self.evaluate();
                     log.record(trial, r, ds);
@@ -583,7 +603,13 @@ pub fn learn(
     progress: &AtomicU64,
     cancel: &AtomicBool,
 ) -> Result<LearningResult, Error> {
-    Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel))
+    Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel, None))
+}
+
+/// The order of a race's successes: fewer trials first, then the lower
+/// learner index (learner indices of a race are below 2^32).
+pub fn race_key(trials: usize, learner: u64) -> u64 {
+    ((trials as u64) << 32) | (learner & 0xffff_ffff)
 }
 
 /// The most memory one learner's critics may take, bytes: their statistics

@@ -1,7 +1,7 @@
 //! Bindings of a batch of learners running in parallel on a background
 //! rayon pool, with progress, cancellation and results as they finish.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -17,18 +17,22 @@ use crate::Error;
 pub(crate) struct PyBatchRun {
     batch: Arc<Batch>,
     handle: Mutex<Option<JoinHandle<Result<(), Error>>>>,
+    /// Set, and signalled, when the workers are done: `wait` returns at once
+    /// rather than at its next poll (a race of milliseconds would wait for it).
+    done: Arc<(Mutex<bool>, Condvar)>,
 }
 
 #[pymethods]
 impl PyBatchRun {
     #[new]
-    #[pyo3(signature = (tasks, configs, seeds, learners, threads = None))]
+    #[pyo3(signature = (tasks, configs, seeds, learners, threads = None, race = false))]
     fn new(
         tasks: Vec<PyRef<'_, PyTask>>,
         configs: Vec<PyRef<'_, PyNacConfig>>,
         seeds: Vec<u64>,
         learners: Vec<u64>,
         threads: Option<usize>,
+        race: bool,
     ) -> PyResult<Self> {
         let n = tasks.len();
         if configs.len() != n || seeds.len() != n || learners.len() != n {
@@ -47,15 +51,28 @@ impl PyBatchRun {
                 learner: learners[i],
             })
             .collect();
-        let batch = Arc::new(Batch::new(jobs).map_err(to_py)?);
+        let mut batch = Batch::new(jobs).map_err(to_py)?;
+        if race {
+            batch = batch.racing().map_err(to_py)?;
+        }
+        let batch = Arc::new(batch);
         if threads == Some(0) {
             return Err(PyValueError::new_err("threads must be at least 1"));
         }
         let runner = batch.clone();
-        let handle = std::thread::spawn(move || runner.run(threads));
+        let done = Arc::new((Mutex::new(false), Condvar::new()));
+        let signal = done.clone();
+        let handle = std::thread::spawn(move || {
+            let outcome = runner.run(threads);
+            let (flag, cv) = &*signal;
+            *flag.lock().unwrap_or_else(|p| p.into_inner()) = true;
+            cv.notify_all();
+            outcome
+        });
         Ok(Self {
             batch,
             handle: Mutex::new(Some(handle)),
+            done,
         })
     }
 
@@ -83,19 +100,31 @@ impl PyBatchRun {
     /// Waits up to `timeout` seconds (GIL released); true when the batch has finished.
     fn wait(&self, py: Python<'_>, timeout: f64) -> bool {
         let deadline = Instant::now() + Duration::from_secs_f64(timeout.max(0.0));
-        py.detach(|| loop {
-            if self.is_done() {
-                return true;
+        py.detach(|| {
+            let (flag, cv) = &*self.done;
+            let mut finished = flag.lock().unwrap_or_else(|p| p.into_inner());
+            while !*finished {
+                let left = deadline.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return self.is_done();
+                }
+                finished = cv
+                    .wait_timeout(finished, left)
+                    .unwrap_or_else(|p| p.into_inner())
+                    .0;
             }
-            if Instant::now() >= deadline {
-                return false;
-            }
-            std::thread::sleep(Duration::from_millis(5));
+            true
         })
     }
 
     fn cancel(&self) {
         self.batch.cancel();
+    }
+
+    /// A race's winner: the index of the success of fewest trials (ties to
+    /// the lowest learner), once the batch is done; None without a success.
+    fn winner(&self) -> Option<usize> {
+        self.batch.winner()
     }
 
     /// Results finished since the last call, as (index, result) pairs.

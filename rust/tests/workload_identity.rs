@@ -31,10 +31,13 @@ fn the_trials_workload_is_bit_identical() {
         sigma_min: Some(0.0),
         ..NacConfig::default()
     };
-    let result =
-        Learner::new(&task, &cfg)
-            .unwrap()
-            .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false));
+    let result = Learner::new(&task, &cfg).unwrap().run(
+        3,
+        0,
+        &AtomicU64::new(0),
+        &AtomicBool::new(false),
+        None,
+    );
     assert_eq!((result.trials, result.updates), (1001, 180));
     assert_eq!(digest(&result.means), MEANS);
     assert_eq!(digest(&result.rewards), REWARDS);

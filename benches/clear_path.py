@@ -1,0 +1,75 @@
+"""How long from "an obstacle is in the way" to "here is a clear movement":
+the wall time of one call that returns a successful learner, median over
+seeds, on the box task (package defaults) and on the Panda with its meshes
+and a post on the path (the robot-grade defaults of task files,
+``examples/tasks/make_panda.py``). Beside each other, in one run:
+
+- ``learn``: one learner to success (the call the paper makes);
+- ``learn(race=N)``: N learners advanced in parallel, each stopping once it
+  can no longer be the first to succeed (fewest trials, ties to the lowest
+  index: the answer does not depend on timing).
+
+    python benches/clear_path.py [--seeds 20] [--threads 2]
+
+Prints a markdown table for docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def tasks():  # type: ignore[no-untyped-def]
+    import reachrl
+    from reachrl.paper.tasks import box_task
+    from reachrl.taskfile.load import load_task
+
+    sys.path.insert(0, str(ROOT / "examples" / "tasks"))
+    import make_panda
+
+    out = {"box task": (box_task(), reachrl.NACConfig())}
+    folder = Path(tempfile.mkdtemp())
+    make_panda.main([str(folder)])
+    setup = load_task(folder / "panda.toml")
+    out["Panda, post, meshes"] = (setup.task, setup.config)
+    return out
+
+
+def main() -> None:
+    import reachrl
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+    rows = []
+    for name, (task, config) in tasks().items():
+        reachrl.learn(task, config, seed=999)  # warm: imports, pool start
+        for label, race in (("learn", None), ("learn(race=2)", 2), ("learn(race=8)", 8)):
+            walls, trials, solved = [], [], 0
+            for seed in range(args.seeds):
+                t0 = time.perf_counter()
+                r = reachrl.learn(task, config, seed=seed, race=race, threads=args.threads)
+                walls.append(time.perf_counter() - t0)
+                trials.append(r.trials)
+                solved += r.success
+            rows.append((name, label, statistics.median(walls), statistics.median(trials), solved))
+            print(f"{name}, {label}: median {1000 * rows[-1][2]:.1f} ms, {rows[-1][3]:g} trials, {solved}/{args.seeds}", flush=True)
+    print()
+    print(f"{platform.processor() or platform.machine()}, {args.threads} threads, {args.seeds} seeds")
+    print("| task | call | median wall | median trials of the answer | solved |")
+    print("|---|---|---|---|---|")
+    for name, label, wall, trials, solved in rows:
+        print(f"| {name} | `{label}` | {1000 * wall:.1f} ms | {trials:g} | {solved}/{args.seeds} |")
+
+
+if __name__ == "__main__":
+    main()
