@@ -62,7 +62,9 @@ def main() -> None:
                 trials.append(r.trials)
                 solved += r.success
             rows.append((name, label, statistics.median(walls), statistics.median(trials), solved))
-            print(f"{name}, {label}: median {1000 * rows[-1][2]:.1f} ms, {rows[-1][3]:g} trials, {solved}/{args.seeds}", flush=True)
+            print(
+                f"{name}, {label}: median {1000 * rows[-1][2]:.1f} ms, {rows[-1][3]:g} trials, {solved}/{args.seeds}", flush=True
+            )
     print()
     print(f"{platform.processor() or platform.machine()}, {args.threads} threads, {args.seeds} seeds")
     print("| task | call | median wall | median trials of the answer | solved |")
