@@ -51,7 +51,13 @@ pub struct Batch {
 impl Batch {
     /// Validates every job up front, so a bad one fails before any runs.
     pub fn new(jobs: Vec<Job>) -> Result<Self, Error> {
+        // Each distinct (task, config) is built once: jobs sharing them (a
+        // race, a sweep's runs) would only repeat the same checks.
+        let mut checked = std::collections::HashSet::new();
         for (i, job) in jobs.iter().enumerate() {
+            if !checked.insert((Arc::as_ptr(&job.task), Arc::as_ptr(&job.config))) {
+                continue;
+            }
             Learner::new(&job.task, &job.config)
                 .map_err(|e| invalid(format!("learner {i}: {e}")))?;
         }

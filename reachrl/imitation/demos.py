@@ -240,6 +240,9 @@ class Demonstrations:
         names, blocks = read_table(path)
         ref: float | None = None
         for d, t, _, lines in blocks:
+            bad = np.flatnonzero(~np.isfinite(t))
+            if len(bad):
+                raise ValueError(f"{path}: demonstration {d}, line {lines[bad[0]]}: t = {t[bad[0]]} is not a finite number")
             steps = np.diff(t)
             if len(steps) == 0:
                 continue  # refused below, as a demonstration of one sample
