@@ -14,6 +14,7 @@ mod contact;
 mod gamma;
 mod limits;
 mod motion;
+mod settle;
 mod trajectory;
 
 pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
@@ -453,77 +454,6 @@ impl DynamicalSystem {
     }
 }
 
-impl DynamicalSystem {
-    /// The movement brought to rest. At `T` the modulation's weight is 0
-    /// (eq 11) and the attractor alone acts, but the arm may still move:
-    /// from the last state `x` at velocity `v` this continues eq 8-9 (with
-    /// the joint-limit factor, the clamp and the motion limits) until every
-    /// joint is slower than `rest_speed`, for at most `max_steps` steps. A
-    /// blocked step stops the arm there (as `freeze` does). Returns the
-    /// tail's states, not `x` itself.
-    pub fn settle<O: Obstruction>(
-        &self,
-        x: &[f64],
-        v: &[f64],
-        goal: &[f64],
-        rest_speed: f64,
-        max_steps: usize,
-        obstruction: &mut O,
-    ) -> Result<Trajectory, Error> {
-        let s = self.dof();
-        check_vector("x", x, s)?;
-        check_vector("v", v, s)?;
-        check_vector("goal", goal, s)?;
-        if !(rest_speed.is_finite() && rest_speed > 0.0) {
-            return Err(invalid(format!(
-                "rest_speed must be positive, got {rest_speed}"
-            )));
-        }
-        if max_steps > MAX_SAMPLES {
-            return Err(invalid(format!(
-                "max_steps must be at most {MAX_SAMPLES}, got {max_steps}"
-            )));
-        }
-        let DsParams {
-            alpha, beta, dt, ..
-        } = self.params;
-        let (mut xs, mut vs) = (x.to_vec(), v.to_vec());
-        let mut cand = vec![0.0; s];
-        let (mut positions, mut velocities, mut blocked) = (Vec::new(), Vec::new(), Vec::new());
-        let at_rest = |vs: &[f64]| vs.iter().all(|w| w.abs() < rest_speed);
-        while !at_rest(&vs) && blocked.len() < max_steps {
-            for i in 0..s {
-                let acc = alpha * (-vs[i] + beta * (goal[i] - xs[i])); // eq 8
-                let l = limit_factor_of((xs[i] - self.limit_centre[i]) * self.limit_scale[i]);
-                let mut w = l * (vs[i] + acc * dt); // eq 9, gamma = 0
-                if let Some(m) = &self.motion {
-                    w = m.bound(i, w, vs[i], dt);
-                }
-                cand[i] = (xs[i] + w * dt).clamp(self.limits.lower[i], self.limits.upper[i]);
-            }
-            let first = cand.iter().zip(&xs).position(|(c, q)| c != q);
-            let stop = first.is_some_and(|f| obstruction.blocks(&cand, f));
-            if stop {
-                vs.iter_mut().for_each(|w| *w = 0.0);
-            } else {
-                for i in 0..s {
-                    vs[i] = (cand[i] - xs[i]) / dt;
-                }
-                xs.copy_from_slice(&cand);
-            }
-            blocked.push(stop);
-            positions.extend_from_slice(&xs);
-            velocities.extend_from_slice(&vs);
-        }
-        Ok(Trajectory {
-            dof: s,
-            positions,
-            velocities,
-            blocked,
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -540,43 +470,6 @@ mod tests {
             modulation: u,
             mode,
         }
-    }
-
-    #[test]
-    fn a_movement_is_brought_to_rest_within_its_limits() {
-        let limits = JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap();
-        let motion = MotionLimits::new(vec![0.5; 2], vec![2.0; 2]).unwrap();
-        let ds = DynamicalSystem::new(DsParams::default(), limits, Contact::Freeze)
-            .unwrap()
-            .with_motion_limits(motion)
-            .unwrap();
-        let tail = ds
-            .settle(
-                &[0.1, -0.2],
-                &[0.4, -0.3],
-                &[0.0, 0.0],
-                1e-3,
-                1000,
-                &mut Unobstructed,
-            )
-            .unwrap();
-        let n = tail.len();
-        assert!(n > 10 && n < 1000, "{n}");
-        let last_v = &tail.velocities[(n - 1) * 2..];
-        assert!(last_v.iter().all(|v| v.abs() < 1e-3));
-        // every step within the bounds, from the given velocity on
-        let mut prev = [0.4, -0.3];
-        for k in 0..n {
-            for (i, p) in prev.iter_mut().enumerate() {
-                let v = tail.velocities[2 * k + i];
-                assert!(v.abs() <= 0.5 + 1e-12 && (v - *p).abs() <= 2.0 * 0.02 + 1e-12);
-                *p = v;
-            }
-        }
-        assert!(tail.final_distance(&[0.0, 0.0]) < 0.01);
-        assert!(ds
-            .settle(&[0.0; 2], &[0.0; 2], &[0.0; 2], 0.0, 10, &mut Unobstructed)
-            .is_err());
     }
 
     #[test]

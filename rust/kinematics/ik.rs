@@ -101,16 +101,7 @@ impl Chain {
             if best.reached {
                 break;
             }
-            let seed: Vec<f64> = (0..self.dof())
-                .map(|d| {
-                    let (lo, hi) = (
-                        self.lower[d].max(-std::f64::consts::PI),
-                        self.upper[d].min(std::f64::consts::PI),
-                    );
-                    lo + (hi - lo) * radical_inverse(k, PRIMES[d % PRIMES.len()])
-                })
-                .collect();
-            let sol = self.ik_from(target, &seed, opts);
+            let sol = self.ik_from(target, &self.restart_seed(k), opts);
             total += sol.iterations;
             if sol.residual < best.residual {
                 best = sol;
@@ -197,6 +188,20 @@ impl Chain {
         })
     }
 
+    /// The `k`-th deterministic restart seed of a stalled solve: a
+    /// low-discrepancy point of the limits (clipped to [-pi, pi]).
+    pub(super) fn restart_seed(&self, k: usize) -> Vec<f64> {
+        (0..self.dof())
+            .map(|d| {
+                let (lo, hi) = (
+                    self.lower[d].max(-std::f64::consts::PI),
+                    self.upper[d].min(std::f64::consts::PI),
+                );
+                lo + (hi - lo) * radical_inverse(k, PRIMES[d % PRIMES.len()])
+            })
+            .collect()
+    }
+
     fn ik_from(&self, target: &[f64; 3], q0: &[f64], opts: &IkOptions) -> IkResult {
         let n = self.dof();
         let clamp = |q: &mut [f64]| {
@@ -261,11 +266,11 @@ impl Chain {
     }
 }
 
-pub(super) const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
 
 /// The van der Corput radical inverse of `k` in `base`: a low-discrepancy
 /// sequence in [0, 1) for deterministic IK restarts.
-pub(super) fn radical_inverse(mut k: usize, base: usize) -> f64 {
+fn radical_inverse(mut k: usize, base: usize) -> f64 {
     let (mut inv, mut f) = (0.0, 1.0 / base as f64);
     while k > 0 {
         inv += (k % base) as f64 * f;

@@ -6,7 +6,7 @@
 use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 
 use super::chain::{Chain, JointKind};
-use super::ik::{radical_inverse, IkOptions, PRIMES};
+use super::ik::IkOptions;
 use crate::error::{check_vector, invalid, Error};
 
 /// Options of [`Chain::ik_pose`].
@@ -117,16 +117,7 @@ impl Chain {
             if best.reached {
                 break;
             }
-            let seed: Vec<f64> = (0..self.dof())
-                .map(|d| {
-                    let (lo, hi) = (
-                        self.lower[d].max(-std::f64::consts::PI),
-                        self.upper[d].min(std::f64::consts::PI),
-                    );
-                    lo + (hi - lo) * radical_inverse(k, PRIMES[d % PRIMES.len()])
-                })
-                .collect();
-            let sol = self.pose_from(target, &seed, rest, opts, &mut work);
+            let sol = self.pose_from(target, &self.restart_seed(k), rest, opts, &mut work);
             total += sol.iterations;
             if cost(&sol) < cost(&best) {
                 best = sol;
