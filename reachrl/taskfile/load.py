@@ -226,7 +226,6 @@ def _demonstrations(t: Table, robot: Robot) -> DemoSource:
     for key in ("topic", "pause", "windows"):
         if t.has(key) and not bag:
             raise t.error(key, "only for demonstrations from ROS bags")
-    trim_default = True
     limits = robot.joint_limits
     try:
         if bag:
@@ -267,23 +266,20 @@ def _demonstrations(t: Table, robot: Robot) -> DemoSource:
                 rec = hand_poses.joint_recording(robot, hand_poses.read_hand_poses(file), rest=rest)
             else:
                 rec = Recording.from_csv(file).select(robot.joint_names)
-        step = rec.uniform_step()
-        if step is not None and not bag:
-            trim = t.get("trim", bool, False)
-            opts = _recording_options(t, step)
+        # a file sampled at one step is prepared demonstrations, as the
+        # paper's: used as it is; anything else is a recording, resampled
+        step = None if bag else rec.uniform_step()
+        trim = t.get("trim", bool, step is None)
+        opts = _recording_options(t, ResampleOptions().dt if step is None else step)
+        if step is not None:
             demos = rec.as_demonstrations(limits, opts, trim=trim)
-            dt = opts.dt
-            how = f"used as recorded (one step of {step:.6g} s)" + (
-                f", rest trimmed (fastest joint below {opts.rest_speed} rad/s)" if trim else ""
-            )
+            how = f"used as recorded (one step of {step:.6g} s)"
         else:
-            trim = t.get("trim", bool, trim_default)
-            opts = _recording_options(t, ResampleOptions().dt)
             demos = rec.resample(opts, limits, trim=trim)
-            dt = opts.dt
-            how = f"resampled to dt = {opts.dt} s (positions interpolated linearly)" + (
-                f", rest trimmed (fastest joint below {opts.rest_speed} rad/s)" if trim else ""
-            )
+            how = f"resampled to dt = {opts.dt} s (positions interpolated linearly)"
+        if trim:
+            how += f", rest trimmed (fastest joint below {opts.rest_speed} rad/s)"
+        dt = opts.dt
     except TaskFileError:
         raise
     except ValueError as exc:
