@@ -391,3 +391,10 @@ def test_task_files_take_a_list_and_a_folder_of_bags(tmp_path):
     assert a.settings["inputs"]["demonstrations"] == b.settings["inputs"]["demonstrations"]
     with pytest.raises(TaskFileError, match=r"\[demonstrations\] file: a list of files must be ROS bags"):
         load_task(task_file(tmp_path, f'file = ["{EXAMPLES / "arm7_demos.csv"}", "{EXAMPLES / "arm7_demos.csv"}"]'))
+
+
+def test_a_trajectory_that_is_not_finite_is_never_exported():
+    q = np.zeros((3, 2))
+    q[1, 1] = np.nan
+    with pytest.raises(ValueError, match="positions are not finite at row 1: nothing is exported"):
+        JointTrajectory.from_samples(["a", "b"], [0.0, 0.02, 0.04], q, np.zeros((3, 2)))

@@ -65,6 +65,10 @@ class JointTrajectory:
             )
         if len(t) < 2 or not np.all(np.diff(t) > 0):
             raise ValueError("a trajectory needs at least 2 points at increasing times")
+        for name, a in (("times", t), ("positions", q), ("velocities", v)):
+            bad = np.argwhere(~np.isfinite(a))
+            if len(bad):
+                raise ValueError(f"the trajectory's {name} are not finite at row {int(bad[0][0])}: nothing is exported")
         a = np.gradient(v, t, axis=0)
         return cls(list(joint_names), t, q, v, a)
 
