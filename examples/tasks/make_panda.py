@@ -60,21 +60,18 @@ learners = 8
 max_trials = 3000
 """
 
-POST = """
-[[scene.obstacles]]
-type = "box"
-name = "post"
-center = [0.45, 0.0, 0.2]
-size = [0.06, 0.06, 0.4]
-"""
 
-WALL = """
-[[scene.obstacles]]
-type = "box"
-name = "wall"
-center = [0.45, 0.0, 0.17]
-size = [0.6, 0.04, 0.34]
-"""
+def box(name: str, center: Sequence[float], size: Sequence[float]) -> str:
+    """A box obstacle's ``[[scene.obstacles]]`` table."""
+
+    def fmt(v: Sequence[float]) -> str:
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+    return f'\n[[scene.obstacles]]\ntype = "box"\nname = "{name}"\ncenter = {fmt(center)}\nsize = {fmt(size)}\n'
+
+
+POST = box("post", (0.45, 0.0, 0.2), (0.06, 0.06, 0.4))
+WALL = box("wall", (0.45, 0.0, 0.17), (0.6, 0.04, 0.34))
 
 
 def panda_urdf() -> Path:

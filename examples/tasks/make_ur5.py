@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from make_panda import hand_path
+from make_panda import box, hand_path
 
 #: The UR5's home posture with the tool pointing down, which settles the IK's branch.
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
@@ -57,21 +57,8 @@ learners = 8
 max_trials = 3000
 """
 
-BLOCK = """
-[[scene.obstacles]]
-type = "box"
-name = "block"
-center = [0.45, 0.17, 0.055]
-size = [0.06, 0.03, 0.11]
-"""
-
-POST = """
-[[scene.obstacles]]
-type = "box"
-name = "post"
-center = [0.45, 0.0, 0.2]
-size = [0.06, 0.06, 0.4]
-"""
+BLOCK = box("block", (0.45, 0.17, 0.055), (0.06, 0.03, 0.11))
+POST = box("post", (0.45, 0.0, 0.2), (0.06, 0.06, 0.4))
 
 
 def share() -> Path:
