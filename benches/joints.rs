@@ -3,8 +3,8 @@
 //!
 //!     cargo bench --bench joints
 //!
-//! Arms: the HOAP-3 (4 joints, capsules), pybullet_data's xArm 6 (6, meshes)
-//! and KUKA iiwa (7, meshes; and the same chain with a 6 cm capsule a link).
+//! Arms: the HOAP-3 (4 joints, capsules), pybullet_data's xArm 6 (6) and
+//! KUKA iiwa (7), each with its meshes and with a 6 cm capsule a link.
 //! Each moves with the unmodulated dynamical system from rest toward a goal
 //! through a box placed on its hand's straight path, with `slide` contact;
 //! a blocked step's cost is the rollout's extra time over the same rollout
@@ -38,6 +38,10 @@ fn pybullet_data() -> Option<String> {
 
 /// Seconds a rollout takes (best of 5 batches of `reps`).
 fn time(reps: usize, mut f: impl FnMut()) -> f64 {
+    let reps = std::env::var("JOINTS_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(reps);
     (0..5)
         .map(|_| {
             let t = Instant::now();
@@ -109,33 +113,44 @@ fn measure(name: &str, arm: &Arm, goal_fraction: f64) {
     );
 }
 
+/// `cargo bench --bench joints [-- NAME]` measures the arms whose name
+/// contains NAME (all without); `JOINTS_REPS` sets the rollouts a batch
+/// (200), e.g. fewer under callgrind.
 fn main() {
+    let only = std::env::args()
+        .skip(1)
+        .find(|a| !a.starts_with('-'))
+        .unwrap_or_default()
+        .to_lowercase();
+    let wanted = |name: &str| name.to_lowercase().contains(&only);
     let spec = ChainSpec::default();
-    let hoap3 = Arm::new(Chain::from_urdf_str(HOAP3_URDF, &spec).unwrap()).unwrap();
-    measure("HOAP-3 (capsules)", &hoap3, 1.0);
+    if wanted("HOAP-3 (capsules)") {
+        let hoap3 = Arm::new(Chain::from_urdf_str(HOAP3_URDF, &spec).unwrap()).unwrap();
+        measure("HOAP-3 (capsules)", &hoap3, 1.0);
+    }
     let Some(data) = pybullet_data() else {
         println!("pybullet_data not found: the 6- and 7-joint arms are not measured");
         return;
     };
-    let load = |file: &str, spec: &ChainSpec| {
-        Arm::new(Chain::from_urdf_file(&format!("{data}/{file}"), spec).unwrap()).unwrap()
-    };
-    measure(
-        "xArm 6 (meshes)",
-        &load("xarm/xarm6_robot.urdf", &spec),
-        1.0,
-    );
-    measure(
-        "KUKA iiwa (meshes)",
-        &load("kuka_iiwa/model.urdf", &spec),
-        1.0,
-    );
-    let text = std::fs::read_to_string(format!("{data}/kuka_iiwa/model.urdf")).unwrap();
-    let capsules = Arm::new(Chain::from_urdf_str(&with_capsules(&text), &spec).unwrap()).unwrap();
-    measure("KUKA iiwa (6 cm capsules)", &capsules, 1.0);
+    for (name, file) in [
+        ("xArm 6", "xarm/xarm6_robot.urdf"),
+        ("KUKA iiwa", "kuka_iiwa/model.urdf"),
+    ] {
+        let text = std::fs::read_to_string(format!("{data}/{file}")).unwrap();
+        let meshes = format!("{name} (meshes)");
+        if wanted(&meshes) {
+            let chain = Chain::from_urdf_file(&format!("{data}/{file}"), &spec).unwrap();
+            measure(&meshes, &Arm::new(chain).unwrap(), 1.0);
+        }
+        let capsules = format!("{name} (6 cm capsules)");
+        if wanted(&capsules) {
+            let chain = Chain::from_urdf_str(&with_capsules(&text), &spec).unwrap();
+            measure(&capsules, &Arm::new(chain).unwrap(), 1.0);
+        }
+    }
 }
 
-/// The iiwa's collision meshes replaced by a 6 cm capsule along each link.
+/// An arm's collision meshes replaced by a 6 cm capsule along each link.
 fn with_capsules(text: &str) -> String {
     let mut out = String::new();
     let mut rest = text;

@@ -4,6 +4,7 @@
 //! or the closed-form segment-box distance) only where they overlap.
 
 mod arm;
+mod hull;
 mod scene;
 mod segment_box;
 mod shapes;

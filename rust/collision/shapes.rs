@@ -1,10 +1,14 @@
 //! Collision shapes as parry sees them, and the exact pair tests.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::bounding_volume::{Aabb, BoundingSphere, BoundingVolume};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::query::details::{
+    distance_support_map_support_map, intersection_test_support_map_support_map,
+};
 use parry3d_f64::query::{self, PointQuery};
-use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape};
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape, SupportMap};
 
+use super::hull::MeshHull;
 use super::segment_box::segment_box_sq_distance;
 use crate::error::{invalid, Error};
 use crate::kinematics::{Primitive, MIN_SIZE};
@@ -22,10 +26,9 @@ pub(crate) enum ParryShape {
     Ball(Ball),
     Capsule(Segment, f64),
     Cylinder(Cylinder),
-    /// A mesh's convex hull, with a sphere around it: GJK handles the hull
-    /// like any convex polytope, but its bounding box and support points cost
-    /// a pass over every vertex, which the sphere spares far obstacles.
-    Hull(ConvexPolyhedron, BoundingSphere),
+    /// A mesh's convex hull, with what spares most of its exact tests
+    /// (see [`MeshHull`]).
+    Hull(Box<MeshHull>),
 }
 
 impl ParryShape {
@@ -62,14 +65,13 @@ impl ParryShape {
                 positive("cylinder radius", *radius)?,
             )),
             Primitive::ConvexHull { points } => {
-                let hull = ConvexPolyhedron::from_convex_hull(points).ok_or_else(|| {
+                let hull = MeshHull::new(points).ok_or_else(|| {
                     invalid(format!(
                         "the convex hull of {} mesh vertices is degenerate (flat or a line)",
                         points.len()
                     ))
                 })?;
-                let sphere = hull.compute_local_bounding_sphere();
-                ParryShape::Hull(hull, sphere)
+                ParryShape::Hull(Box::new(hull))
             }
         })
     }
@@ -93,7 +95,7 @@ impl ParryShape {
             ParryShape::Ball(b) => ("sphere", vec![b.radius], vec![]),
             ParryShape::Capsule(seg, r) => ("capsule", vec![*r, seg.length()], vec![]),
             ParryShape::Cylinder(c) => ("cylinder", vec![c.radius, 2.0 * c.half_height], vec![]),
-            ParryShape::Hull(h, _) => ("hull", vec![], h.points().to_vec()),
+            ParryShape::Hull(h) => ("hull", vec![], h.exact.points().to_vec()),
         }
     }
 
@@ -104,8 +106,28 @@ impl ParryShape {
             ParryShape::Ball(s) => s,
             ParryShape::Capsule(s, _) => s,
             ParryShape::Cylinder(s) => s,
-            ParryShape::Hull(s, _) => s,
+            ParryShape::Hull(s) => &s.exact,
         }
+    }
+
+    /// The core's support map (a hull's by hill climbing).
+    fn support(&self) -> &dyn SupportMap {
+        match self {
+            ParryShape::Cuboid(s) => s,
+            ParryShape::Ball(s) => s,
+            ParryShape::Capsule(s, _) => s,
+            ParryShape::Cylinder(s) => s,
+            ParryShape::Hull(s) => s.climb(),
+        }
+    }
+
+    /// Whether a pair with this shape goes to GJK on the climb: a hull's
+    /// pairs, but not with a ball, which parry measures exactly as a point
+    /// (GJK on a sphere stops at a relative tolerance of about 1e-8).
+    fn pair_climbs(a: &ParryShape, b: &ParryShape) -> bool {
+        let hull = |s: &ParryShape| matches!(s, ParryShape::Hull(_));
+        let ball = |s: &ParryShape| matches!(s, ParryShape::Ball(_));
+        (hull(a) || hull(b)) && !ball(a) && !ball(b)
     }
 
     /// The rounding radius around the core (a capsule's radius, else 0).
@@ -124,6 +146,7 @@ impl ParryShape {
                 let (a, b) = (pose * seg.a, pose * seg.b);
                 Aabb::new(a.inf(&b), a.sup(&b)).loosened(*r)
             }
+            ParryShape::Hull(h) => h.aabb(pose),
             _ => self.core().compute_aabb(pose),
         }
     }
@@ -133,9 +156,9 @@ impl ParryShape {
     /// says nothing (the exact tests decide), so verdicts never change.
     pub(crate) fn surely_apart(&self, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
         match self {
-            ParryShape::Hull(_, sphere) => {
-                let centre = pose * sphere.center();
-                aabb.distance_to_local_point(&centre, true) > sphere.radius()
+            ParryShape::Hull(h) => {
+                let centre = pose * h.sphere.center();
+                aabb.distance_to_local_point(&centre, true) > h.sphere.radius()
             }
             _ => false,
         }
@@ -191,6 +214,9 @@ fn capsule_in_box_frame(
 fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
     match capsule_in_box_frame(pa, a, pb, b) {
         Some(c) => segment_box_sq_distance(&c.a, &c.b, &c.half).sqrt(),
+        None if ParryShape::pair_climbs(a, b) => {
+            distance_support_map_support_map(&pa.inv_mul(pb), a.support(), b.support())
+        }
         None => query::distance(pa, a.core(), pb, b.core()).unwrap_or(0.0),
     }
 }
@@ -256,6 +282,15 @@ pub(crate) fn touching(
         return near(&p) || near(&q) || segment_box_sq_distance(&p, &q, &h) <= r * r;
     }
     let margin = a.margin() + b.margin();
+    if ParryShape::pair_climbs(a, b) {
+        // GJK on the support maps, a hull's by its climb
+        let pos12 = pa.inv_mul(pb);
+        return if margin > 0.0 {
+            distance_support_map_support_map(&pos12, a.support(), b.support()) <= margin
+        } else {
+            intersection_test_support_map_support_map(&pos12, a.support(), b.support())
+        };
+    }
     if margin > 0.0 {
         core_distance(pa, a, pb, b) <= margin
     } else {
