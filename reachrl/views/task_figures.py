@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from .drawing import PathArg, arm_points, draw_shape, plt, save_figure
@@ -76,7 +77,8 @@ def task_paths(
     notes = passing_notes(task, learned.positions)
     if notes:
         fig.text(0.01, 0.01, "\n".join(notes), fontsize=7, va="bottom", ha="left")
-    fig.tight_layout()
+    # a fixed layout (tight_layout would render the figure once more to measure it)
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.04 + 0.018 * len(notes), top=0.94)
     if path is not None:
         save_figure(fig, path, tight=False)
     return fig
@@ -131,15 +133,22 @@ def joint_angles(
     names = list(joint_names) if joint_names is not None else [f"joint {i + 1}" for i in range(s)]
     cols = min(s, 4)
     rows = -(-s // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False, sharex=True)
+    width, height = 3.2 * cols, 2.4 * rows
+    fig, axes = plt.subplots(rows, cols, figsize=(width, height), squeeze=False, sharex=True)
+    # margins fixed in inches: tight_layout would render the figure once
+    # more only to measure its labels (a third of the figure's time)
+    fig.subplots_adjust(
+        left=0.7 / width, right=1 - 0.1 / width, bottom=0.5 / height, top=1 - 0.3 / height, wspace=0.35, hspace=0.35
+    )
     t = task.ds.times
     for i in range(rows * cols):
         ax = axes[i // cols][i % cols]
         if i >= s:
             ax.axis("off")
             continue
-        for traj in demos.trajectories:
-            ax.plot(np.arange(len(traj)) * demos.dt, traj[:, i], color="0.75", lw=0.8)
+        # the demonstrations as one collection: one artist to draw, not one a demonstration
+        lines = [np.column_stack([np.arange(len(traj)) * demos.dt, traj[:, i]]) for traj in demos.trajectories]
+        ax.add_collection(LineCollection(lines, colors="0.75", linewidths=0.8))
         ax.plot(t, unlearned.positions[:, i], ":", color="0.3")
         ax.plot(t, learned.positions[:, i], color="tab:blue", lw=1.8)
         ax.axhline(task.goal[i], color="k", lw=0.5)
@@ -148,7 +157,6 @@ def joint_angles(
             ax.set_xlabel("t [s]")
         if i % cols == 0:
             ax.set_ylabel("angle [rad]")
-    fig.tight_layout()
     if path is not None:
         save_figure(fig, path, tight=False)
     return fig
