@@ -113,6 +113,45 @@ def test_a_hulls_distances_match_the_exact_box_distance(tmp_path):
         assert got == pytest.approx(exact, abs=1e-9)
 
 
+def binary_stl(path: Path, triangles: np.ndarray) -> None:
+    """Write triangles (T x 3 x 3) as a binary STL file."""
+    rec = np.zeros(len(triangles), dtype=[("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["corners"] = triangles
+    path.write_bytes(b"\0" * 80 + np.uint32(len(triangles)).tobytes() + rec.tobytes())
+
+
+def test_a_200k_triangle_sphere_loads_and_measures_as_a_sphere(tmp_path):
+    # a unit UV sphere of 199 200 triangles: 99 600 vertices, every one on its hull
+    n_u, n_v = 400, 250
+    u = np.linspace(0, 2 * np.pi, n_u, endpoint=False)
+    v = np.linspace(0.01, np.pi - 0.01, n_v)
+    grid = np.stack([np.outer(np.sin(v), np.cos(u)), np.outer(np.sin(v), np.sin(u)), np.outer(np.cos(v), np.ones(n_u))], -1)
+    a, b = grid[:-1], np.roll(grid[:-1], -1, axis=1)
+    c, d = grid[1:], np.roll(grid[1:], -1, axis=1)
+    triangles = np.concatenate([np.stack([a, b, c], -2), np.stack([b, d, c], -2)]).reshape(-1, 3, 3)
+    assert len(triangles) == 199_200
+    binary_stl(tmp_path / "sphere.stl", triangles)
+    robot = Robot.from_urdf_string(cube_arm("sphere.stl", "0.05 0.05 0.05"), base_dir=tmp_path)
+    rng = np.random.default_rng(4)
+    touched = 0
+    for _ in range(100):
+        q = rng.uniform(-3, 3, size=1)
+        centre = np.array([0.3 * np.cos(q[0]), 0.3 * np.sin(q[0]), 0.0])
+        box = rng.normal(scale=0.06, size=3) + centre
+        half = rng.uniform(0.01, 0.05, size=3)
+        # the sphere's distance to the box is its centre's minus the radius; the
+        # facets lie within 3e-6 m of the sphere, and GJK on a hull this dense
+        # can stop short of convergence at an upper bound (measured: up to
+        # 1.4e-5 m over 148 free poses, 90 % within 2.5e-6)
+        to_centre = float(np.linalg.norm(np.maximum(np.abs(centre - box) - half, 0.0)))
+        scene = Scene([Box(box, 2 * half)])
+        assert robot.distance(q, scene) == pytest.approx(max(0.0, to_centre - 0.05), abs=2e-5)
+        if abs(to_centre - 0.05) > 2e-5:
+            assert robot.in_collision(q, scene) == (to_centre < 0.05)
+        touched += to_centre < 0.05
+    assert 10 < touched < 90
+
+
 def test_bad_meshes_are_refused_with_the_file_named(tmp_path):
     with pytest.raises(URDFError, match=r'link "cube": mesh file .*cube\.obj .* does not exist'):
         Robot.from_urdf_string(cube_arm(), base_dir=tmp_path)

@@ -75,26 +75,20 @@ impl Climb {
         for i in 0..n {
             first[i + 1] += first[i];
         }
-        let neighbours = pairs.iter().map(|&(_, b)| b).collect();
-        let starts = (0..6 * CELLS * CELLS)
-            .map(|k| {
-                let d = cell_centre(k);
-                (0..n)
-                    .max_by(|&i, &j| {
-                        points[i]
-                            .coords
-                            .dot(&d)
-                            .total_cmp(&points[j].coords.dot(&d))
-                    })
-                    .unwrap_or(0) as u32
-            })
-            .collect();
-        Climb {
+        let mut climb = Climb {
             points,
             first,
-            neighbours,
-            starts,
+            neighbours: pairs.iter().map(|&(_, b)| b).collect(),
+            starts: Vec::with_capacity(6 * CELLS * CELLS),
+        };
+        // each cell's start climbed to from the last cell's (a neighbouring
+        // direction): a few steps each, where scans would cost cells x vertices
+        let mut from = 0;
+        for k in 0..6 * CELLS * CELLS {
+            from = climb.climb_from(from, &cell_centre(k));
+            climb.starts.push(from as u32);
         }
+        climb
     }
 
     /// The vertex farthest along `dir`, climbing from vertex `from`.
