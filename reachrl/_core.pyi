@@ -203,6 +203,7 @@ class NacConfig:
         epsilon_r: float,
         hand_tolerance: float | None,
         clearance: float | None,
+        settle: bool,
         ds_weight: float | None,
         learn_gamma: bool,
         gamma_sigma: float,

@@ -1,11 +1,14 @@
 """Success a user can trust, beyond the paper's joint-space distance: a hand
 tolerance in metres, a clearance that forbids sliding along an obstacle,
-and a contact term in the reward; the final paths report their clearance."""
+success judged on the movement brought to rest, and a contact term in the
+reward; the final paths report their clearance."""
 
 import numpy as np
 import pytest
 
 from reachrl import NACConfig, learn, learn_many
+from reachrl.paper.config import ConfigError, load_config
+from reachrl.world.ds import REST_SPEED
 
 
 def test_final_paths_report_their_clearance(blocked_reach):
@@ -72,3 +75,42 @@ def test_bad_success_options_are_refused(blocked_reach):
     ]:
         with pytest.raises(ValueError, match=message):
             NACConfig(**kw)
+
+
+def test_settle_judges_the_movement_brought_to_rest(blocked_reach):
+    # 0.5 mm at the hand: at T the arm is still arriving, so only the
+    # movement brought to rest (what a task file exports) can meet it
+    t = blocked_reach
+    goal_hand = t.hand_path(t.goal)[0]
+    cfg = NACConfig(max_trials=2000, hand_tolerance=0.0005, settle=True)
+    results = learn_many(t, cfg, runs=4, progress=False)
+    assert sum(r.success for r in results) >= 3
+    needed = 0
+    for r in results:
+        if not r.success:
+            continue
+        at_t = np.linalg.norm(t.hand_path(r.ds_trajectory.positions)[-1] - goal_hand)
+        settled = t.ds.settle(r.ds_trajectory, robot=t.robot, scene=t.scene)
+        tail = slice(len(r.ds_trajectory.times), None)
+        assert np.linalg.norm(t.hand_path(settled.positions)[-1] - goal_hand) <= 0.0005
+        assert np.abs(settled.velocities[-1]).max() < REST_SPEED
+        assert not settled.blocked[tail].any()
+        assert min(float(t.robot.distance(q, t.scene)) for q in settled.positions[tail]) >= 0.0
+        needed += at_t > 0.0005
+    assert needed >= 1
+    # the same learners judged at T meet it later or not at all
+    at_t_results = learn_many(t, cfg.replace(settle=False), runs=4, progress=False)
+    for a, b in zip(results, at_t_results):
+        if a.success and b.success:
+            assert a.trials <= b.trials
+
+
+def test_settle_is_a_switch(tmp_path):
+    with pytest.raises(ValueError, match="settle must be True or False"):
+        NACConfig(settle="yes")
+    path = tmp_path / "c.toml"
+    path.write_text("[nac]\nsettle = 1\n")
+    with pytest.raises(ConfigError, match=r"\[nac\] NACConfig.settle must be True or False, got 1"):
+        load_config(path)
+    path.write_text("[nac]\nsettle = true\n")
+    assert load_config(path).nac.settle is True

@@ -1,9 +1,9 @@
 """Are learned movements ones a robot can run? The robot-grade defaults of
-task files (success at the hand within 5 mm; the URDF's velocity limits
-and an acceleration limit of 3x the demonstrations' peak inside the
-rollout; the exported movement brought to rest) beside the paper's system
-(joint-space success, no motion limits), on five tasks with 8 learners
-each:
+task files (success at the hand within 5 mm, judged on the movement brought
+to rest; the URDF's velocity limits and an acceleration limit of 3x the
+demonstrations' peak inside the rollout; the exported movement brought to
+rest) beside the paper's system (joint-space success at T, no motion
+limits), on five tasks with 8 learners each:
 
 - ``arm7``: the worked example, ``examples/tasks/arm7.toml``;
 - ``panda``, ``panda_wall``: pybullet_data's Franka Panda with its meshes
@@ -55,12 +55,12 @@ def task_files(folder: Path) -> dict[str, Path]:
 
 
 def paper_system(setup):  # type: ignore[no-untyped-def]
-    """The same task with the paper's system: no motion limits, success in joint space."""
+    """The same task with the paper's system: no motion limits, success in joint space at T."""
     from reachrl import DynamicalSystem
 
     ds = setup.task.ds
     plain = DynamicalSystem(ds.alpha, ds.beta, ds.dt, ds.duration, ds.joint_limits, ds.contact, gamma_power=ds.gamma_power)
-    return replace(setup, task=replace(setup.task, ds=plain), config=replace(setup.config, hand_tolerance=None))
+    return replace(setup, task=replace(setup.task, ds=plain), config=replace(setup.config, hand_tolerance=None, settle=False))
 
 
 def measure(setup, folder: Path, settle: bool, acceleration_limit: np.ndarray) -> dict:  # type: ignore[no-untyped-def]

@@ -117,6 +117,12 @@ class NACConfig:
         the arm never slides along one (default 0: no blocked step; None:
         off, the paper's rule, which accepts a path that slides along an
         obstacle).
+    settle : bool
+        Judge success on the tested path brought to rest, as a task file's
+        ``trajectory.csv`` exports it (:meth:`DynamicalSystem.settle` with
+        its defaults): the joint distance and the hand at the settled end,
+        forbidden volumes and clearance over the tail too (default False:
+        at the rollout's end ``T``, the paper's rule; task files: True).
     c1, c2, c3 : float or None
         Reward weights (eq 16: c1, c2; eq 33: c1, c2, c3); None takes the task
         kind's default (reach: 1, 100; forbidden: 1, 1000, 1000).
@@ -148,6 +154,7 @@ class NACConfig:
     gamma_sigma: float = _NAC["gamma_sigma"]
     hand_tolerance: float | None = _NAC["hand_tolerance"]
     clearance: float | None = _NAC["clearance"]
+    settle: bool = _NAC["settle"]
     c1: float | None = None
     c2: float | None = None
     c3: float | None = None
@@ -162,9 +169,9 @@ class NACConfig:
             elif f.name in _INTEGER_FIELDS:
                 if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (1 <= v <= _MAX_COUNT):
                     raise ValueError(f"NACConfig.{f.name} must be a positive integer of at most {_MAX_COUNT}, got {v!r}")
-            elif f.name == "learn_gamma":
+            elif f.name in ("learn_gamma", "settle"):
                 if not isinstance(v, (bool, np.bool_)):
-                    raise ValueError(f"NACConfig.learn_gamma must be True or False, got {v!r}")
+                    raise ValueError(f"NACConfig.{f.name} must be True or False, got {v!r}")
             elif f.name in ("hand_tolerance", "clearance", "ds_weight", "sigma_min"):
                 if v is not None and not _is_number(v):
                     raise ValueError(f"NACConfig.{f.name} must be a number of metres or None, got {v!r}")
@@ -235,6 +242,7 @@ class NACConfig:
             epsilon_r=float(self.epsilon_r),
             hand_tolerance=None if self.hand_tolerance is None else float(self.hand_tolerance),
             clearance=None if self.clearance is None else float(self.clearance),
+            settle=bool(self.settle),
             ds_weight=None if self.ds_weight is None else float(self.ds_weight),
             learn_gamma=bool(self.learn_gamma),
             gamma_sigma=float(self.gamma_sigma),

@@ -82,7 +82,7 @@ class DSConfig:
 
 
 #: Learner settings that are switches.
-BOOLEAN_NAC = ("learn_gamma",)
+BOOLEAN_NAC = ("learn_gamma", "settle")
 #: Success tests that can be switched off: None in Python, ``false`` in TOML (which has no null).
 OPTIONAL_NAC = ("hand_tolerance", "clearance")
 

@@ -504,7 +504,7 @@ def _learning(t: Table) -> tuple[NACConfig, int, int | None, int]:
 
     nac = {k: v for k, v in t.data.items() if k not in ("learners", "threads", "seed", "method", *METHODS)}
     try:
-        config = nac_table(nac, NACConfig(hand_tolerance=HAND_TOLERANCE), section="learning")
+        config = nac_table(nac, NACConfig(hand_tolerance=HAND_TOLERANCE, settle=True), section="learning")
     except ConfigError as exc:
         raise TaskFileError(f"{t.file}: {exc}") from None
     return config, learners, threads, seed

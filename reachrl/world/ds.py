@@ -110,10 +110,11 @@ class Trajectory:
 
 #: A joint slower than this counts as at rest, rad/s (m/s): a controller's
 #: "stopped" threshold is of this order, far below what the examples'
-#: demonstrations move at (0.24-0.66 rad/s).
-REST_SPEED = 0.005
+#: demonstrations move at (0.24-0.66 rad/s). The core's, which the
+#: learners' ``settle`` success test uses too.
+REST_SPEED: float = DEFAULTS["settle"]["rest_speed"]
 #: The longest tail :meth:`DynamicalSystem.settle` adds, seconds.
-MAX_SETTLE_TIME = 2.0
+MAX_SETTLE_TIME: float = DEFAULTS["settle"]["max_time"]
 
 
 def _bounds(value: ArrayLike | float | None, name: str, s: int) -> Float | None:

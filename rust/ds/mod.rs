@@ -21,6 +21,7 @@ pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
 pub use gamma::{gamma, POWER_RANGE, QUADRATIC};
 pub use limits::{joint_limit_factor, JointLimits};
 pub use motion::MotionLimits;
+pub use settle::{MAX_SETTLE_TIME, REST_SPEED};
 pub use trajectory::Trajectory;
 
 pub(crate) use trajectory::euclidean;

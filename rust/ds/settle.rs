@@ -5,10 +5,23 @@
 //! that ends in motion.
 
 use super::limits::limit_factor_of;
-use super::{DsParams, DynamicalSystem, Obstruction, Trajectory, MAX_SAMPLES};
+use super::{DsParams, DynamicalSystem, Obstruction, Trajectory, Workspace, MAX_SAMPLES};
 use crate::error::{check_vector, invalid, Error};
 
+/// A joint slower than this counts as at rest, rad/s (m/s): a controller's
+/// "stopped" threshold is of this order, far below what the examples'
+/// demonstrations move at (0.24-0.66 rad/s).
+pub const REST_SPEED: f64 = 0.005;
+
+/// The longest tail [`DynamicalSystem::settle`] adds by default, seconds.
+pub const MAX_SETTLE_TIME: f64 = 2.0;
+
 impl DynamicalSystem {
+    /// The steps of the longest default tail ([`MAX_SETTLE_TIME`] at this `dt`).
+    pub fn max_settle_steps(&self) -> usize {
+        (MAX_SETTLE_TIME / self.params.dt).round() as usize
+    }
+
     /// The movement brought to rest: from the last state `x` at velocity
     /// `v` this continues eq 8-9 with `gamma = 0` (the joint-limit factor,
     /// the clamp and the motion limits included) until every joint is
@@ -38,14 +51,54 @@ impl DynamicalSystem {
                 "max_steps must be at most {MAX_SAMPLES}, got {max_steps}"
             )));
         }
+        let mut tail = Trajectory {
+            dof: s,
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            blocked: Vec::new(),
+        };
+        let mut ws = Workspace::new(s);
+        self.settle_into(
+            x,
+            v,
+            goal,
+            rest_speed,
+            max_steps,
+            obstruction,
+            &mut ws,
+            &mut tail,
+        );
+        Ok(tail)
+    }
+
+    /// [`Self::settle`] into `tail` (replaced; its buffers reused), with
+    /// `ws` as scratch, for arguments already checked.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn settle_into<O: Obstruction>(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        goal: &[f64],
+        rest_speed: f64,
+        max_steps: usize,
+        obstruction: &mut O,
+        ws: &mut Workspace,
+        tail: &mut Trajectory,
+    ) {
+        let s = self.dof();
         let DsParams {
             alpha, beta, dt, ..
         } = self.params;
-        let (mut xs, mut vs) = (x.to_vec(), v.to_vec());
-        let mut cand = vec![0.0; s];
-        let (mut positions, mut velocities, mut blocked) = (Vec::new(), Vec::new(), Vec::new());
+        let (xs, vs, cand) = (&mut ws.xs, &mut ws.vs, &mut ws.cand);
+        xs.copy_from_slice(x);
+        vs.copy_from_slice(v);
+        tail.positions.clear();
+        tail.velocities.clear();
+        tail.blocked.clear();
+        let (positions, velocities, blocked) =
+            (&mut tail.positions, &mut tail.velocities, &mut tail.blocked);
         let at_rest = |vs: &[f64]| vs.iter().all(|w| w.abs() < rest_speed);
-        while !at_rest(&vs) && blocked.len() < max_steps {
+        while !at_rest(vs) && blocked.len() < max_steps {
             for i in 0..s {
                 let acc = alpha * (-vs[i] + beta * (goal[i] - xs[i])); // eq 8
                 let l = limit_factor_of((xs[i] - self.limit_centre[i]) * self.limit_scale[i]);
@@ -55,26 +108,20 @@ impl DynamicalSystem {
                 }
                 cand[i] = (xs[i] + w * dt).clamp(self.limits.lower[i], self.limits.upper[i]);
             }
-            let first = cand.iter().zip(&xs).position(|(c, q)| c != q);
-            let stop = first.is_some_and(|f| obstruction.blocks(&cand, f));
+            let first = cand.iter().zip(xs.iter()).position(|(c, q)| c != q);
+            let stop = first.is_some_and(|f| obstruction.blocks(cand, f));
             if stop {
                 vs.iter_mut().for_each(|w| *w = 0.0);
             } else {
                 for i in 0..s {
                     vs[i] = (cand[i] - xs[i]) / dt;
                 }
-                xs.copy_from_slice(&cand);
+                xs.copy_from_slice(cand);
             }
             blocked.push(stop);
-            positions.extend_from_slice(&xs);
-            velocities.extend_from_slice(&vs);
+            positions.extend_from_slice(xs);
+            velocities.extend_from_slice(vs);
         }
-        Ok(Trajectory {
-            dof: s,
-            positions,
-            velocities,
-            blocked,
-        })
     }
 }
 

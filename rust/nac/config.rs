@@ -96,6 +96,12 @@ pub struct NacConfig {
     /// step and to keep at least this many metres from every obstacle
     /// (default 0: a path that never touches; off: None, the paper's rule).
     pub clearance: Option<f64>,
+    /// Judge success on the tested path brought to rest, as it is exported
+    /// (`DynamicalSystem::settle` with [`crate::ds::REST_SPEED`] and
+    /// [`crate::ds::MAX_SETTLE_TIME`]): the end tests (joint distance, hand)
+    /// at the settled end, the path tests (forbidden states, clearance)
+    /// over the tail too. Off (the paper's rule): at `T`.
+    pub settle: bool,
     /// Weight `w` of a reward term `-w * c ||xs_T - xg||` (c the task's
     /// distance weight) for the dynamical-system rollout of each trial's
     /// command, and of the means' noise-free evaluation. None: 0 with the
@@ -165,6 +171,7 @@ impl Default for NacConfig {
             epsilon_r: 5.0,
             hand_tolerance: None,
             clearance: Some(0.0),
+            settle: false,
             ds_weight: None,
             learn_gamma: false,
             gamma_sigma: 0.3,

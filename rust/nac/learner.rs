@@ -31,7 +31,7 @@ use super::critic::Critic;
 use super::exploration::{trial_seed, ExplorationNoise};
 use super::result::LearningResult;
 use super::task::{Task, TaskScene};
-use crate::ds::{DynamicalSystem, Mode, Obstruction, Trajectory, Workspace};
+use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED};
 use crate::error::{invalid, Error};
 
 /// Which command a rollout executes.
@@ -63,6 +63,8 @@ pub struct Learner<'a> {
     ws: Workspace,
     traj: Trajectory,
     test_traj: Trajectory,
+    /// With `settle`: the tested path's tail to rest.
+    test_tail: Trajectory,
     /// The means being learned (K x s).
     theta: Vec<f64>,
     /// Their modulation (N x s), and trial 1's (the demonstrated one).
@@ -143,6 +145,7 @@ impl<'a> Learner<'a> {
             ws: Workspace::new(s),
             traj: Trajectory::new(n, s),
             test_traj: Trajectory::new(n, s),
+            test_tail: Trajectory::new(0, s),
             theta: b.mu.clone(),
             m: vec![0.0; n * s],
             m1: vec![0.0; n * s],
@@ -205,40 +208,73 @@ impl<'a> Learner<'a> {
         self.task.reward(u, &self.m1, traj, &mut self.scene)
     }
 
-    /// The success test with the current means (recorded as `Test`).
+    /// The success test with the current means (recorded as `Test`; with
+    /// `settle`, its tail to rest in `test_tail`).
     fn success_test(&mut self) -> bool {
         let mode = match self.cfg.mode {
             LearnMode::DsRl => Mode::Ds,
             LearnMode::Rl => Mode::Modulation,
         };
         self.rollout(mode, Command::Means, Record::Test);
-        let close = self.test_traj.final_distance(&self.task.goal) < self.cfg.success_distance;
+        self.test_tail.positions.clear();
+        self.test_tail.velocities.clear();
+        self.test_tail.blocked.clear();
+        if self.cfg.settle {
+            let (n, s) = (self.test_traj.len(), self.test_traj.dof);
+            let v = &self.test_traj.velocities[(n - 1) * s..n * s];
+            self.task.ds.settle_into(
+                self.test_traj.last(),
+                v,
+                &self.task.goal,
+                REST_SPEED,
+                self.task.ds.max_settle_steps(),
+                &mut self.scene,
+                &mut self.ws,
+                &mut self.test_tail,
+            );
+        }
+        let end = if self.test_tail.is_empty() {
+            self.test_traj.last()
+        } else {
+            self.test_tail.last()
+        };
+        let close = euclidean(end, &self.task.goal) < self.cfg.success_distance;
         close
             && (!self.task.reward.uses_forbidden()
-                || self.scene.forbidden_states(&self.test_traj) == 0)
+                || self.scene.forbidden_states(&self.test_traj)
+                    + self.scene.forbidden_states(&self.test_tail)
+                    == 0)
             && self.hand_reached()
             && self.clear()
     }
 
-    /// The optional hand-tolerance test of the tested path's end.
+    /// The optional hand-tolerance test of the tested path's end (settled
+    /// with `settle`).
     fn hand_reached(&mut self) -> bool {
         let Some(tol) = self.cfg.hand_tolerance else {
             return true;
         };
-        let end = self.scene.hand_point(self.test_traj.last());
+        let last = if self.test_tail.is_empty() {
+            self.test_traj.last()
+        } else {
+            self.test_tail.last()
+        };
+        let end = self.scene.hand_point(last);
         match (end, self.goal_hand) {
             (Some(end), Some(goal)) => (end - goal).norm() <= tol,
             _ => true, // refused in `new` when there is no robot
         }
     }
 
-    /// The optional clearance test of the tested path: no blocked step and
-    /// at least `clearance` from every obstacle.
+    /// The optional clearance test of the tested path and its tail: no
+    /// blocked step and at least `clearance` from every obstacle.
     fn clear(&mut self) -> bool {
         let Some(c) = self.cfg.clearance else {
             return true;
         };
-        self.test_traj.blocked_steps() == 0 && self.scene.clearance(&self.test_traj) >= c
+        self.test_traj.blocked_steps() + self.test_tail.blocked_steps() == 0
+            && self.scene.clearance(&self.test_traj) >= c
+            && self.scene.clearance(&self.test_tail) >= c
     }
 
     /// The noise-free reward of the current means: the modulation-only

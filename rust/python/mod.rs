@@ -105,6 +105,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     nac.set_item("epsilon_r", n.epsilon_r)?;
     nac.set_item("hand_tolerance", n.hand_tolerance)?;
     nac.set_item("clearance", n.clearance)?;
+    nac.set_item("settle", n.settle)?;
     nac.set_item("ds_weight", n.ds_weight)?;
     nac.set_item("learn_gamma", n.learn_gamma)?;
     nac.set_item("gamma_sigma", n.gamma_sigma)?;
@@ -122,6 +123,10 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     ds.set_item("gamma_power", p.gamma_power)?;
     ds.set_item("contact", Contact::OPTIONS[0].0)?;
     out.set_item("ds", ds)?;
+    let settle = PyDict::new(py);
+    settle.set_item("rest_speed", crate::ds::REST_SPEED)?;
+    settle.set_item("max_time", crate::ds::MAX_SETTLE_TIME)?;
+    out.set_item("settle", settle)?;
 
     let ik_dict = |o: &IkOptions| -> PyResult<Bound<'_, PyDict>> {
         let d = PyDict::new(py);

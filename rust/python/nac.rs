@@ -29,7 +29,7 @@ pub(crate) struct PyNacConfig {
 #[pymethods]
 impl PyNacConfig {
     #[new]
-    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, success_distance, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, ds_weight, learn_gamma, gamma_sigma))]
+    #[pyo3(signature = (*, exploration, step, critic, mode, stop, sigma_scale, sigma_min, alpha_learn, step_decay, beta_f, h, epsilon, success_distance, max_trials, gamma_d, h_r, epsilon_r, hand_tolerance, clearance, settle, ds_weight, learn_gamma, gamma_sigma))]
     // The arguments are the Python call's.
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -52,6 +52,7 @@ impl PyNacConfig {
         epsilon_r: f64,
         hand_tolerance: Option<f64>,
         clearance: Option<f64>,
+        settle: bool,
         ds_weight: Option<f64>,
         learn_gamma: bool,
         gamma_sigma: f64,
@@ -76,6 +77,7 @@ impl PyNacConfig {
             epsilon_r,
             hand_tolerance,
             clearance,
+            settle,
             ds_weight,
             learn_gamma,
             gamma_sigma,
