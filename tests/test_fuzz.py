@@ -435,3 +435,70 @@ def test_tampered_experiment_settings_are_read_or_refused(tmp_path_factory, valu
         stored_settings(out)
     except ValueError:
         pass
+
+
+# -- random arguments through every public query of a robot, a scene and a system
+HOSTILE_NUMBERS = [0, -1, 1, 2, 0.5, 1e-300, 1e300, float("nan"), float("inf"), -0.0, 10**6, 2**40, True, "3", None]
+
+
+def _queries(t, rng):
+    """Every public query of the robot, scene and system, each with random
+    arrays near the right shapes and hostile numbers for its options."""
+    robot, scene, ds = t.robot, t.scene, t.ds
+    s = ds.dof
+    arr = lambda *shape: random_array(rng, shape)  # noqa: E731
+    num = lambda: rng.choice(HOSTILE_NUMBERS)  # noqa: E731
+    rows = rng.choice([0, 1, 3])
+    traj = t.rollout()
+    bent = reachrl.Trajectory(
+        traj.times, np.asarray(arr(*traj.positions.shape), dtype=float), traj.velocities, traj.blocked, traj.goal
+    )
+    return (
+        lambda: robot.fk(arr(s)),
+        lambda: robot.link_poses(arr(s)),
+        lambda: robot.jacobian(arr(s)),
+        lambda: robot.hand_position(arr(rows, s)),
+        lambda: robot.hand_pose(arr(s)),
+        lambda: robot.distance(arr(rows, s), scene),
+        lambda: robot.in_collision(arr(s), scene),
+        lambda: robot.hand_in_forbidden(arr(rows, s), scene),
+        lambda: robot.link_distances(arr(rows, s), scene),
+        lambda: robot.touches(arr(s), scene),
+        lambda: robot.ik(arr(3), q0=arr(s), tolerance=num(), max_iterations=rng.choice([1, 5, 0, -3, 2.5]), damping=num()),
+        lambda: robot.ik(arr(3), orientation=arr(4), rest=arr(s), restarts=rng.choice([0, 1, 3, -1])),
+        lambda: robot.ik_posture(arr(3), arr(s), arr(s), gain=num(), max_iterations=rng.choice([1, 5, 0])),
+        lambda: robot.ik_path(arr(rows, 3), orientations=arr(rows, 4) if rng.random() < 0.5 else None, max_jump=num()),
+        lambda: ds.settle(
+            bent, rest_speed=num(), max_time=rng.choice([0.0, 0.1, -1.0, float("nan"), 1e9]), robot=robot, scene=scene
+        ),
+        lambda: ds.rollout_many(arr(rows, s), arr(s), None, robot=robot, scene=scene),
+        lambda: scene.forbidden_distances(arr(rows, 3)),
+        lambda: scene.in_forbidden(arr(3)),
+        lambda: t.hand_path(arr(rows, s)),
+        lambda: t.modulation(arr(*t.basis.mu.shape)),
+    )
+
+
+def test_random_arguments_to_every_query_get_only_clean_errors(blocked_reach):
+    rng = random.Random(11)
+    for _ in range(150):
+        for call in _queries(blocked_reach, rng):
+            try:
+                call()
+            except CLEAN:
+                pass
+
+
+def test_ik_counts_are_whole_numbers_in_range(blocked_reach):
+    robot = blocked_reach.robot
+    for kw, message in [
+        (dict(restarts=-1), "restarts must be a whole number from 0 to 1000, got -1"),
+        (dict(max_iterations=2.5), "max_iterations must be a whole number from 1 to 100000, got 2.5"),
+        (dict(max_iterations=0), "max_iterations must be a whole number"),
+        (dict(max_iterations=10**12), "max_iterations must be a whole number"),
+        (dict(restarts=True), "restarts must be a whole number"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            robot.ik([0.1, 0.1, 0.1], **kw)
+    with pytest.raises(ValueError, match="max_iterations must be a whole number"):
+        robot.ik_posture([0.1, 0.1, 0.1], np.zeros(robot.dof), np.zeros(robot.dof), max_iterations=-3)

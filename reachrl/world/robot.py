@@ -26,6 +26,17 @@ MAX_URDF_BYTES = 64 << 20
 _IK = DEFAULTS["ik"]
 _IKP = DEFAULTS["ik_posture"]
 _IKPOSE = DEFAULTS["ik_pose"]
+#: The most iterations and restarts an IK call may ask for: a solve that has
+#: not converged in 100 000 steps will not, and each restart repeats it.
+MAX_IK_ITERATIONS = 100_000
+MAX_IK_RESTARTS = 1_000
+
+
+def _count(value: object, name: str, lowest: int, highest: int) -> int:
+    """``value`` as a whole number in [lowest, highest], or a ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not lowest <= value <= highest:
+        raise ValueError(f"{name} must be a whole number from {lowest} to {highest}, got {value!r}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -313,7 +324,12 @@ class Robot:
             if rest is not None:
                 raise ValueError("rest needs an orientation target; for a position, use ik_posture")
             q, reached, residual, iterations = self._core.ik(
-                tuple(tgt), self._q(q0), float(tolerance), int(max_iterations), float(damping), int(restarts)
+                tuple(tgt),
+                self._q(q0),
+                float(tolerance),
+                _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
+                float(damping),
+                _count(restarts, "restarts", 0, MAX_IK_RESTARTS),
             )
             return IKResult(q, bool(reached), float(residual), int(iterations))
         quat = as_array(orientation, "orientation", (4,))
@@ -326,9 +342,9 @@ class Robot:
             float(angle_tolerance),
             float(orientation_weight),
             float(gain),
-            int(max_iterations),
+            _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
             float(damping),
-            int(restarts),
+            _count(restarts, "restarts", 0, MAX_IK_RESTARTS),
         )
         return IKResult(q, bool(reached), float(residual), int(iterations), float(angle))
 
@@ -414,7 +430,13 @@ class Robot:
         path smoothly on one branch of the arm."""
         tgt = as_array(target, "target", (3,))
         q, reached, residual, iterations = self._core.ik_posture(
-            tuple(tgt), self._q(q0), self._q(rest), float(gain), float(tolerance), int(max_iterations), float(damping)
+            tuple(tgt),
+            self._q(q0),
+            self._q(rest),
+            float(gain),
+            float(tolerance),
+            _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
+            float(damping),
         )
         return IKResult(q, bool(reached), float(residual), int(iterations))
 
