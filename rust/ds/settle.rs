@@ -51,12 +51,7 @@ impl DynamicalSystem {
                 "max_steps must be at most {MAX_SAMPLES}, got {max_steps}"
             )));
         }
-        let mut tail = Trajectory {
-            dof: s,
-            positions: Vec::new(),
-            velocities: Vec::new(),
-            blocked: Vec::new(),
-        };
+        let mut tail = Trajectory::new(0, s);
         let mut ws = Workspace::new(s);
         self.settle_into(
             x,
@@ -92,9 +87,7 @@ impl DynamicalSystem {
         let (xs, vs, cand) = (&mut ws.xs, &mut ws.vs, &mut ws.cand);
         xs.copy_from_slice(x);
         vs.copy_from_slice(v);
-        tail.positions.clear();
-        tail.velocities.clear();
-        tail.blocked.clear();
+        tail.clear();
         let (positions, velocities, blocked) =
             (&mut tail.positions, &mut tail.velocities, &mut tail.blocked);
         let at_rest = |vs: &[f64]| vs.iter().all(|w| w.abs() < rest_speed);

@@ -45,6 +45,13 @@ impl Trajectory {
         euclidean(self.last(), goal)
     }
 
+    /// Empties the record, keeping its buffers.
+    pub(crate) fn clear(&mut self) {
+        self.positions.clear();
+        self.velocities.clear();
+        self.blocked.clear();
+    }
+
     /// How many steps were blocked.
     pub fn blocked_steps(&self) -> usize {
         self.blocked.iter().filter(|&&b| b).count()

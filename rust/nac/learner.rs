@@ -216,9 +216,7 @@ impl<'a> Learner<'a> {
             LearnMode::Rl => Mode::Modulation,
         };
         self.rollout(mode, Command::Means, Record::Test);
-        self.test_tail.positions.clear();
-        self.test_tail.velocities.clear();
-        self.test_tail.blocked.clear();
+        self.test_tail.clear();
         if self.cfg.settle {
             let (n, s) = (self.test_traj.len(), self.test_traj.dof);
             let v = &self.test_traj.velocities[(n - 1) * s..n * s];
@@ -233,11 +231,7 @@ impl<'a> Learner<'a> {
                 &mut self.test_tail,
             );
         }
-        let end = if self.test_tail.is_empty() {
-            self.test_traj.last()
-        } else {
-            self.test_tail.last()
-        };
+        let end = last_state(&self.test_traj, &self.test_tail);
         let close = euclidean(end, &self.task.goal) < self.cfg.success_distance;
         close
             && (!self.task.reward.uses_forbidden()
@@ -254,12 +248,9 @@ impl<'a> Learner<'a> {
         let Some(tol) = self.cfg.hand_tolerance else {
             return true;
         };
-        let last = if self.test_tail.is_empty() {
-            self.test_traj.last()
-        } else {
-            self.test_tail.last()
-        };
-        let end = self.scene.hand_point(last);
+        let end = self
+            .scene
+            .hand_point(last_state(&self.test_traj, &self.test_tail));
         match (end, self.goal_hand) {
             (Some(end), Some(goal)) => (end - goal).norm() <= tol,
             _ => true, // refused in `new` when there is no robot
@@ -671,4 +662,13 @@ fn check_memory(groups: &[(usize, usize)], s: usize, h: usize) -> Result<(), Err
         )));
     }
     Ok(())
+}
+
+/// A tested path's last state: its settled tail's, when it has one.
+fn last_state<'a>(path: &'a Trajectory, tail: &'a Trajectory) -> &'a [f64] {
+    if tail.is_empty() {
+        path.last()
+    } else {
+        tail.last()
+    }
 }
