@@ -17,9 +17,11 @@ pub const REST_SPEED: f64 = 0.005;
 pub const MAX_SETTLE_TIME: f64 = 2.0;
 
 impl DynamicalSystem {
-    /// The steps of the longest default tail ([`MAX_SETTLE_TIME`] at this `dt`).
+    /// The steps of the longest default tail: [`MAX_SETTLE_TIME`] at this
+    /// `dt`, and at most [`MAX_SAMPLES`] (a tiny `dt` would otherwise ask
+    /// for billions).
     pub fn max_settle_steps(&self) -> usize {
-        (MAX_SETTLE_TIME / self.params.dt).round() as usize
+        ((MAX_SETTLE_TIME / self.params.dt).round() as usize).min(MAX_SAMPLES)
     }
 
     /// The movement brought to rest: from the last state `x` at velocity
@@ -122,6 +124,20 @@ impl DynamicalSystem {
 mod tests {
     use super::super::{Contact, JointLimits, MotionLimits, Unobstructed};
     use super::*;
+
+    #[test]
+    fn the_longest_default_tail_is_bounded_for_a_tiny_dt() {
+        let limits = JointLimits::new(vec![-3.0; 2], vec![3.0; 2]).unwrap();
+        let params = DsParams {
+            dt: 1e-12,
+            duration: 1e-7,
+            ..DsParams::default()
+        };
+        let ds = DynamicalSystem::new(params, limits.clone(), Contact::Freeze).unwrap();
+        assert_eq!(ds.max_settle_steps(), MAX_SAMPLES);
+        let ds = DynamicalSystem::new(DsParams::default(), limits, Contact::Freeze).unwrap();
+        assert_eq!(ds.max_settle_steps(), 100); // 2 s at 20 ms
+    }
 
     #[test]
     fn a_movement_is_brought_to_rest_within_its_limits() {
