@@ -51,6 +51,7 @@ def test_check_reports_the_blocked_unlearned_movement(capsys):
     assert main(["check", str(EXAMPLE)]) == 0
     out = capsys.readouterr().out
     assert "valid" in out and "BLOCKED" in out and "nearest obstacle: block" in out
+    assert "the hand within 5 mm, at the end of the movement brought to rest" in out
 
 
 def test_learn_writes_a_collision_free_trajectory_that_reaches_the_goal(tmp_path, setup, capsys):

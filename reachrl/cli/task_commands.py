@@ -77,6 +77,8 @@ def success_rule(config: Any) -> str:
     rule = f"{config.success_distance} rad in joint space"
     if config.hand_tolerance is not None:
         rule += f" and the hand within {1000 * config.hand_tolerance:g} mm"
+    if config.settle:
+        rule += ", at the end of the movement brought to rest"
     return rule
 
 
