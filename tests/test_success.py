@@ -98,11 +98,10 @@ def test_settle_judges_the_movement_brought_to_rest(blocked_reach):
         assert min(float(t.robot.distance(q, t.scene)) for q in settled.positions[tail]) >= 0.0
         needed += at_t > 0.0005
     assert needed >= 1
-    # the same learners judged at T meet it later or not at all
+    # judged at T, the same learners mostly run out of trials (measured: 1 of 4
+    # within 2000 trials, against 4 of 4 in 56-101 trials)
     at_t_results = learn_many(t, cfg.replace(settle=False), runs=4, progress=False)
-    for a, b in zip(results, at_t_results):
-        if a.success and b.success:
-            assert a.trials <= b.trials
+    assert sum(r.success for r in at_t_results) < sum(r.success for r in results)
 
 
 def test_settle_is_a_switch(tmp_path):
