@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -89,19 +90,35 @@ def hand_path(a: np.ndarray, b: np.ndarray, lift: float, n: int) -> np.ndarray:
     return path
 
 
+def taught_reaches(
+    arm: Any,
+    start: np.ndarray,
+    goal: np.ndarray,
+    home: np.ndarray,
+    orientation: np.ndarray,
+    rng: np.random.Generator,
+    goal_jitter: Callable[[np.random.Generator], np.ndarray],
+) -> list[np.ndarray]:
+    """DEMOS reaches of the hand as a teacher varies them: from within 1 cm
+    of ``start`` to ``goal`` plus ``goal_jitter(rng)``, each 1.8-2.2 s with a
+    lift of 1-3 cm, the hand held at ``orientation``, solved by IK from
+    ``home`` and pulled toward it (one branch of the arm)."""
+    demos = []
+    for _ in range(DEMOS):
+        a = start + rng.uniform(-0.01, 0.01, 3)
+        b = goal + goal_jitter(rng)
+        n = int(round(rng.uniform(1.8, 2.2) / DT)) + 1
+        path = hand_path(a, b, rng.uniform(0.01, 0.03), n)
+        demos.append(arm.ik_path(path, np.tile(orientation, (n, 1)), q0=home, rest=home))
+    return demos
+
+
 def demonstrations(seed: int = 0) -> list[np.ndarray]:
     from reachrl import Robot
 
     arm = Robot.from_urdf(panda_urdf(), tip_link="panda_grasptarget", fixed_joints={"panda_finger_joint1": FINGER})
     rng = np.random.default_rng(seed)
-    demos = []
-    for _ in range(DEMOS):
-        a = START + rng.uniform(-0.01, 0.01, 3)
-        b = GOAL + rng.uniform(-0.01, 0.01, 3)
-        n = int(round(rng.uniform(1.8, 2.2) / DT)) + 1
-        path = hand_path(a, b, rng.uniform(0.01, 0.03), n)
-        demos.append(arm.ik_path(path, np.tile(DOWN, (n, 1)), q0=READY, rest=READY))
-    return demos
+    return taught_reaches(arm, START, GOAL, READY, DOWN, rng, lambda r: r.uniform(-0.01, 0.01, 3))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from make_panda import box, hand_path
+from make_panda import box, taught_reaches
 
 #: The UR5's home posture with the tool pointing down, which settles the IK's branch.
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
@@ -77,14 +77,8 @@ def demonstrations(goal: np.ndarray, seed: int = 0) -> list[np.ndarray]:
     arm = Robot.from_urdf(ur5_urdf(), tip_link="tool0", package_dirs=[share()])
     down = arm.hand_pose(HOME)[1]
     rng = np.random.default_rng(seed)
-    demos = []
-    for _ in range(DEMOS):
-        a = START + rng.uniform(-0.01, 0.01, 3)
-        b = goal + np.r_[rng.uniform(-0.01, 0.01, 2), rng.uniform(0.0, 0.005)]
-        n = int(round(rng.uniform(1.8, 2.2) / DT)) + 1
-        path = hand_path(a, b, rng.uniform(0.01, 0.03), n)
-        demos.append(arm.ik_path(path, np.tile(down, (n, 1)), q0=HOME, rest=HOME))
-    return demos
+    # the goals end at most 5 mm higher, never lower: the low one is 2 cm above the table
+    return taught_reaches(arm, START, goal, HOME, down, rng, lambda r: np.r_[r.uniform(-0.01, 0.01, 2), r.uniform(0.0, 0.005)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
