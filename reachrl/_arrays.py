@@ -1,6 +1,7 @@
-"""Argument checking for array inputs: one place that turns "whatever the user
-passed" into a contiguous float64 array of the expected shape, or raises a
-``ValueError`` that names the argument and the shape it expected."""
+"""Argument checking for array and count inputs: one place that turns
+"whatever the user passed" into a contiguous float64 array of the expected
+shape, or a whole number in its range, or raises a ``ValueError`` that names
+the argument and what it expected."""
 
 from __future__ import annotations
 
@@ -10,6 +11,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 Float = NDArray[np.float64]
+
+
+def as_count(value: Any, name: str, lowest: int, highest: int, what: str = "a whole number") -> int:
+    """Return ``value`` as an int in [lowest, highest]; booleans and floats
+    (even integral ones) are refused, naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not lowest <= value <= highest:
+        raise ValueError(f"{name} must be {what} from {lowest} to {highest}, got {value!r}")
+    return int(value)
 
 
 def as_array(value: Any, name: str, shape: tuple[int | None, ...]) -> Float:

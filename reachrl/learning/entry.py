@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import as_count
 from . import distributed, nac, policy_search
 from .nac_config import NACConfig
 from .policy_search import Method, MethodConfig
@@ -65,8 +66,7 @@ def learn(
         raise ValueError(f"task must be a reachrl.Task, got {type(task).__name__}")
     seed, learner = _seed(seed, "seed"), _seed(learner, "learner")
     if race is not None:
-        if isinstance(race, bool) or not isinstance(race, int) or not 1 <= race <= 100_000:
-            raise ValueError(f"race must be a number of learners from 1 to 100000, got {race!r}")
+        race = as_count(race, "race", 1, 100_000, what="a number of learners")
         if method != "nac" or settings is not None:
             raise ValueError("race runs NAC learners; the black-box methods run one learner each")
         if learner + race > 2**32:
@@ -192,10 +192,8 @@ def learn_many(
                 stacklevel=2,
             )
         return policy_search.search_many(task_list, cfg_list, seed_list, ids, method, settings, progress, description, on_result)
-    if threads is not None and (
-        isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (1 <= threads <= 4096)
-    ):
-        raise ValueError(f"threads must be a positive integer (at most 4096) or None, got {threads!r}")
+    if threads is not None:
+        threads = as_count(threads, "threads", 1, 4096, what="None or a number of threads")
     if executor is not None:
         found = distributed.run(
             executor,

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _core
-from .._arrays import Float, as_array
+from .._arrays import Float, as_array, as_count
 from .._defaults import DEFAULTS
 from .._io import read_bounded
 from .scene import Scene
@@ -30,13 +30,6 @@ _IKPOSE = DEFAULTS["ik_pose"]
 #: not converged in 100 000 steps will not, and each restart repeats it.
 MAX_IK_ITERATIONS = 100_000
 MAX_IK_RESTARTS = 1_000
-
-
-def _count(value: object, name: str, lowest: int, highest: int) -> int:
-    """``value`` as a whole number in [lowest, highest], or a ValueError naming ``name``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not lowest <= value <= highest:
-        raise ValueError(f"{name} must be a whole number from {lowest} to {highest}, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -327,9 +320,9 @@ class Robot:
                 tuple(tgt),
                 self._q(q0),
                 float(tolerance),
-                _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
+                as_count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
                 float(damping),
-                _count(restarts, "restarts", 0, MAX_IK_RESTARTS),
+                as_count(restarts, "restarts", 0, MAX_IK_RESTARTS),
             )
             return IKResult(q, bool(reached), float(residual), int(iterations))
         quat = as_array(orientation, "orientation", (4,))
@@ -342,9 +335,9 @@ class Robot:
             float(angle_tolerance),
             float(orientation_weight),
             float(gain),
-            _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
+            as_count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
             float(damping),
-            _count(restarts, "restarts", 0, MAX_IK_RESTARTS),
+            as_count(restarts, "restarts", 0, MAX_IK_RESTARTS),
         )
         return IKResult(q, bool(reached), float(residual), int(iterations), float(angle))
 
@@ -435,7 +428,7 @@ class Robot:
             self._q(rest),
             float(gain),
             float(tolerance),
-            _count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
+            as_count(max_iterations, "max_iterations", 1, MAX_IK_ITERATIONS),
             float(damping),
         )
         return IKResult(q, bool(reached), float(residual), int(iterations))
