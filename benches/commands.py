@@ -5,8 +5,11 @@ the arm7 worked example), each run as a user runs it: a fresh process.
 
 Prints, per command, the median wall time of ``--repeat`` runs beside the
 target of the commands issue; for ``learn`` the time beyond the learning
-itself (summary.json's ``wall_time_s``). Each ``check`` without a stored
-model runs with an empty model store, the others with the model stored.
+itself (summary.json's ``wall_time_s``), with the figures off as by default;
+then what a rerun on the finished folder costs, and one that adds the
+figures (``--figures``: matplotlib's import and drawing, no learning). Each
+``check`` without a stored model runs with an empty model store, the others
+with the model stored.
 """
 
 from __future__ import annotations
@@ -39,7 +42,8 @@ def main() -> None:
     args = ap.parse_args()
     cli = [sys.executable, "-m", "reachrl.cli"]
     rows: dict[str, list[float]] = {k: [] for k in ("import", "check, stored model", "check, no stored model")}
-    rows |= {"learn, beyond learning": [], "learning (for reference)": [], "rerun, finished folder": [], "view": []}
+    rows |= {"learn, beyond learning": [], "learning (for reference)": [], "rerun, finished folder": []}
+    rows |= {"rerun adding --figures": [], "view": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
             store = Path(tmp) / f"store{i}"
@@ -53,6 +57,8 @@ def main() -> None:
             rows["learn, beyond learning"].append(wall - learning)
             rows["learning (for reference)"].append(learning)
             rows["rerun, finished folder"].append(timed([*cli, "learn", str(args.task), "--out", str(out), "--no-progress"], env))
+            figures = [*cli, "learn", str(args.task), "--out", str(out), "--no-progress", "--figures"]
+            rows["rerun adding --figures"].append(timed(figures, env))
             rows["view"].append(timed([*cli, "view", str(out), "--out", str(Path(tmp) / f"view{i}.html")], env))
     targets = {
         "import": 0.25,

@@ -85,13 +85,25 @@ def test_learn_writes_a_collision_free_trajectory_that_reaches_the_goal(tmp_path
     companion = json.loads((out / "trajectory.json").read_text())
     assert companion["samples"] == len(table) and companion["final_speed"] < 0.005
     assert [c["name"] for c in companion["clearances"]] == ["table", "block"]
-    for f in ("model.npz", "learners.npz", "paths.png", "paths.pdf", "joints.png", "joints.pdf"):
+    for f in ("model.npz", "learners.npz"):
         assert (out / f).stat().st_size > 1000, f
+    # figures only when asked: on a finished folder they come without learning again
+    assert summary["files"]["figures"] == [] and not list(out.glob("*.png"))
+    assert "reachrl view" in capsys.readouterr().out
+    runs = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
+    assert main(["learn", str(EXAMPLE), "--out", str(out), "--learners", "2", "--no-progress", "--figures"]) == 0
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()} == runs
+    again = json.loads((out / "summary.json").read_text())
+    assert again["files"]["figures"] == ["paths.png", "paths.pdf", "joints.png", "joints.pdf"]
+    assert {k: v for k, v in again.items() if k != "files"} == {k: v for k, v in summary.items() if k != "files"}
+    for f in again["files"]["figures"]:
+        assert (out / f).stat().st_size > 1000, f
+    assert str(out / "paths.png") in capsys.readouterr().out
 
 
 def test_learn_resumes_and_refuses_other_settings(tmp_path):
     out = tmp_path / "out"
-    args = ["learn", str(EXAMPLE), "--out", str(out), "--learners", "3", "--no-progress", "--no-figures"]
+    args = ["learn", str(EXAMPLE), "--out", str(out), "--learners", "3", "--no-progress"]
     assert main(args) == 0
     first = json.loads((out / "summary.json").read_text())
     (out / "runs" / "learner_0001.npz").unlink()
@@ -304,13 +316,15 @@ def test_a_fitted_model_is_stored_and_reused_and_a_change_refits(tmp_path, monke
     changed = load_task(variant(tmp_path, 'file = "arm7_demos.csv"', f'file = "{demos}"', name="changed.toml"))
     assert not np.array_equal(changed.model.means, first.model.means)
     assert len(list((tmp_path / "store" / "models").glob("*.npz"))) == 3
-    code = (
-        "import sys; from reachrl.cli import main; main(['check', sys.argv[1]]); "
-        "print(sorted(m for m in ('sklearn', 'matplotlib') if m in sys.modules))"
-    )
+    # with the model stored, neither check nor learn (figures off by default) loads scikit-learn or matplotlib
     env = {**__import__("os").environ, "REACHRL_CACHE": str(tmp_path / "store")}
-    out = subprocess.run([sys.executable, "-c", code, str(EXAMPLE)], capture_output=True, text=True, env=env, check=True)
-    assert out.stdout.strip().splitlines()[-1] == "[]"
+    for command in (["check"], ["learn", "--learners", "1", "--no-progress", "--out", str(tmp_path / "L")]):
+        code = (
+            f"import sys; from reachrl.cli import main; main([{command[0]!r}, sys.argv[1], *{command[1:]!r}]); "
+            "print(sorted(m for m in ('sklearn', 'matplotlib') if m in sys.modules))"
+        )
+        out = subprocess.run([sys.executable, "-c", code, str(EXAMPLE)], capture_output=True, text=True, env=env, check=True)
+        assert out.stdout.strip().splitlines()[-1] == "[]", command
 
 
 def test_clearance_is_reported_per_obstacle_with_link_and_time_start_and_goal_apart(setup):

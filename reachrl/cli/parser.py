@@ -120,9 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
             "Fit the model, run the learners with a progress bar, and write to --out: summary.json (success, "
             "trials, final joint and hand distances, clearance, wall time, settings, version), trajectory.csv "
             "(the best learned movement: t, then each joint's position and velocity, named as in the URDF), "
-            "model.npz (the fitted GMM), learners.npz (every learner's arrays) and the figures paths and joints "
-            "(PNG, PDF). Each learner is saved as it finishes: run the same command again to resume. Exit 0 when "
-            "the best learner solved the task, 1 when none did."
+            "model.npz (the fitted GMM) and learners.npz (every learner's arrays); with --figures also the figures "
+            "paths and joints (PNG, PDF). Each learner is saved as it finishes: run the same command again to "
+            "resume (or, on a finished folder, to add the figures). Look at the result with reachrl view DIR. "
+            "Exit 0 when the best learner solved the task, 1 when none did."
         ),
         formatter_class=_Formatter,
     )
@@ -132,7 +133,12 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--seed", type=int, help="random seed (default: [learning] seed, else 0)")
     learn.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
     learn.add_argument("--no-progress", action="store_true", help="no progress bar")
-    learn.add_argument("--no-figures", action="store_true", help="skip the figures")
+    learn.add_argument(
+        "--figures",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="also draw the figures paths and joints (PNG, PDF) once the results are safe: matplotlib, 1-2 s more",
+    )
     learn.add_argument(
         "--dask",
         metavar="ADDRESS",

@@ -112,7 +112,7 @@ def learn(args: argparse.Namespace) -> int:
     s = run_resumably(
         args.dask,
         out,
-        lambda executor: learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=not args.no_figures),
+        lambda executor: learn_task(setup, out, progress=not args.no_progress, executor=executor, figures=args.figures),
     )
     if s is None:
         return INTERRUPTED
@@ -126,6 +126,8 @@ def learn(args: argparse.Namespace) -> int:
     for line in clearance_lines(b["clearances"]):
         print(f"    {line}")
     print(f"  {s['wall_time_s']:.1f} s; trajectory {out / 'trajectory.csv'}, summary {out / 'summary.json'}")
+    figures = ", ".join(str(out / f) for f in s["files"]["figures"] if f.endswith(".png"))
+    print(f"  figures {figures}" if figures else f"  look at it: reachrl view {out} (or add --figures for PNG and PDF)")
     return 0 if s["success"] else 1
 
 

@@ -7,8 +7,10 @@ as it finishes under ``OUT/runs/`` so that an interrupted run resumes, and
 writes what a user takes to the robot and to a paper: ``summary.json``, the
 best learned joint trajectory as ``trajectory.csv`` (columns ``t``, then each
 joint's position and velocity), the fitted ``model.npz``, every learner's
-arrays in ``learners.npz``, and the figures ``paths`` and ``joints`` (PNG
-and PDF).
+arrays in ``learners.npz``, and, when asked, the figures ``paths`` and
+``joints`` (PNG and PDF). The figures are off by default: matplotlib's import
+and the two figures cost 1-2 s, more than the rest of a command around its
+learning, and ``reachrl view`` shows the same interactively.
 """
 
 from __future__ import annotations
@@ -285,7 +287,7 @@ def learn_task(
     out: str | os.PathLike[str],
     progress: bool = True,
     executor: Any = None,
-    figures: bool = True,
+    figures: bool = False,
     on_result: Callable[[int, LearningResult], None] | None = None,
 ) -> dict[str, Any]:
     """Run the task file's learners and write their results under ``out``.
@@ -293,6 +295,13 @@ def learn_task(
     Each learner is saved as it finishes (``out/runs/learner_NNNN.npz``),
     so the same call after an interruption runs only the missing ones; a
     folder holding results of other settings is refused.
+
+    Parameters
+    ----------
+    figures : bool
+        Also draw the figures ``paths`` and ``joints`` (PNG and PDF), after
+        the results are written. A finished folder without them gets them
+        without learning again.
 
     Returns
     -------
@@ -310,10 +319,14 @@ def learn_task(
     store = RunStore(out / "runs", (marker, mine))
     keys = [f"learner_{i:04d}" for i in range(setup.learners)]
     pending = [i for i, k in enumerate(keys) if not store.has(k)]
-    written = OUTPUTS + (FIGURES if figures else ())
-    if not pending and marker.exists() and all((out / n).is_file() for n in written):
-        # a finished folder of these inputs and settings: nothing to redo
+    if not pending and marker.exists() and all((out / n).is_file() for n in OUTPUTS):
+        # a finished folder of these inputs and settings: nothing to learn again
         done: dict[str, Any] = read_json(out / "summary.json")
+        if figures and not all((out / n).is_file() for n in FIGURES):
+            best = int(done["best_learner"])
+            _draw_figures(setup, out, best, LearningResult.load(store.path(keys[best])))
+            done["files"]["figures"] = list(FIGURES)
+            write_json(out / "summary.json", done, strict=True)
         return done
     t0 = time.perf_counter()
 
@@ -392,19 +405,25 @@ def learn_task(
             "trajectory": "trajectory.csv",
             "model": "model.npz",
             "learners": "learners.npz",
-            "figures": ["paths.png", "paths.pdf", "joints.png", "joints.pdf"] if figures else [],
+            "figures": list(FIGURES) if figures else [],
         },
         "settings": setup.settings,
     }
     write_json(out / "trajectory.json", companion(setup, chosen, exported, per[best]), strict=True)
     write_json(out / "summary.json", summary, strict=True)  # the results are safe before the figures
     if figures:
-        from ..views import drawing, task_figures
-
-        title = f"{setup.task.name}: learner {best}, {chosen.trials} trials"
-        task_figures.task_paths(setup.task, unlearned, chosen.ds_trajectory, title=title, path=out / "paths")
-        task_figures.joint_angles(
-            setup.task, setup.demonstrations, unlearned, chosen.ds_trajectory, joint_names=names, path=out / "joints"
-        )
-        drawing.close_all()
+        _draw_figures(setup, out, best, chosen)
     return summary
+
+
+def _draw_figures(setup: TaskSetup, out: Path, best: int, chosen: LearningResult) -> None:
+    """The figures ``paths`` and ``joints`` of learner ``best`` (PNG and PDF)."""
+    from ..views import drawing, task_figures
+
+    unlearned = setup.task.rollout()
+    title = f"{setup.task.name}: learner {best}, {chosen.trials} trials"
+    task_figures.task_paths(setup.task, unlearned, chosen.ds_trajectory, title=title, path=out / "paths")
+    task_figures.joint_angles(
+        setup.task, setup.demonstrations, unlearned, chosen.ds_trajectory, joint_names=setup.joint_names, path=out / "joints"
+    )
+    drawing.close_all()
