@@ -45,9 +45,13 @@ def main() -> None:
     rows |= {"learn, beyond learning": [], "learning (for reference)": [], "rerun, finished folder": []}
     rows |= {"rerun adding --figures": [], "view": []}
     with tempfile.TemporaryDirectory() as tmp:
+        # the package's bytecode written once, as pip does on install
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "reachrl")], check=True)
         for i in range(args.repeat):
             store = Path(tmp) / f"store{i}"
-            env = {**os.environ, "REACHRL_CACHE": str(store)}
+            # bytecode cached, as in any installed package (PYTHONDONTWRITEBYTECODE would
+            # time compiling the sources at every start instead)
+            env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"} | {"REACHRL_CACHE": str(store)}
             rows["import"].append(timed([sys.executable, "-c", "import reachrl"], env))
             rows["check, no stored model"].append(timed([*cli, "check", str(args.task)], env))
             rows["check, stored model"].append(timed([*cli, "check", str(args.task)], env))
