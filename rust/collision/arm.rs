@@ -234,6 +234,7 @@ impl Arm {
             poses: vec![Isometry3::identity(); self.chain.links.len()],
             memo: None,
             excluded: vec![false; self.self_pairs.len()],
+            blocker: usize::MAX,
         }
     }
 
@@ -322,6 +323,8 @@ pub struct ArmInScene<'a> {
     memo: Option<SubsetMemo>,
     /// Self pairs that already touch at the rollout's start, left untested.
     excluded: Vec<bool>,
+    /// The link shape that blocked the last subset `slide` tried.
+    blocker: usize,
 }
 
 impl ArmInScene<'_> {
@@ -405,25 +408,31 @@ impl Obstruction for ArmInScene<'_> {
             return self.blocks(trial, first_moved);
         };
         let chain = &arm.chain;
-        for (i, ls) in arm.shapes.iter().enumerate() {
+        let mut verdict = |i: usize| {
+            let ls = &arm.shapes[i];
             if ls.last_q_index < first_moved {
-                continue;
+                return Verdict::Free; // unmoved since the last free configuration
             }
             let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
-            let verdict = match memo.verdicts[i][key] {
-                Verdict::Unknown => {
-                    let pose = memo.pose(chain, ls.link, mask) * ls.local;
-                    let v = if arm.shape_collides(ls, &pose, scene) {
-                        Verdict::Blocked
-                    } else {
-                        Verdict::Free
-                    };
-                    memo.verdicts[i][key] = v;
-                    v
-                }
-                known => known,
-            };
-            if verdict == Verdict::Blocked {
+            if memo.verdicts[i][key] == Verdict::Unknown {
+                let pose = memo.pose(chain, ls.link, mask) * ls.local;
+                memo.verdicts[i][key] = if arm.shape_collides(ls, &pose, scene) {
+                    Verdict::Blocked
+                } else {
+                    Verdict::Free
+                };
+            }
+            memo.verdicts[i][key]
+        };
+        // A subset is blocked when any shape is, whichever is asked first:
+        // the shape that blocked the last subset usually blocks this one too,
+        // and asking it first spares the others' verdicts.
+        if self.blocker < arm.shapes.len() && verdict(self.blocker) == Verdict::Blocked {
+            return true;
+        }
+        for i in 0..arm.shapes.len() {
+            if i != self.blocker && verdict(i) == Verdict::Blocked {
+                self.blocker = i;
                 return true;
             }
         }
