@@ -235,6 +235,8 @@ impl Arm {
             memo: None,
             excluded: vec![false; self.self_pairs.len()],
             blocker: usize::MAX,
+            full_q: Vec::with_capacity(self.dof()),
+            full: vec![Verdict::Unknown; self.shapes.len()],
         }
     }
 
@@ -325,11 +327,16 @@ pub struct ArmInScene<'a> {
     excluded: Vec<bool>,
     /// The link shape that blocked the last subset `slide` tried.
     blocker: usize,
+    /// The configuration of the last [`Obstruction::blocks`] and each
+    /// shape's verdict there (unknown where the test did not get to it).
+    full_q: Vec<f64>,
+    full: Vec<Verdict>,
 }
 
 impl ArmInScene<'_> {
     /// The hand point at `q` (the buffer is reused).
     pub fn hand(&mut self, q: &[f64]) -> Vector3<f64> {
+        self.full_q.clear(); // the buffer no longer holds the last test's poses
         self.arm.chain.link_poses_into(q, &mut self.poses);
         self.arm
             .chain
@@ -345,6 +352,7 @@ impl ArmInScene<'_> {
     /// The arm's clearance at `q`: its smallest distance to an obstacle
     /// (0 in contact, infinity without obstacles); the buffer is reused.
     pub fn clearance(&mut self, q: &[f64]) -> f64 {
+        self.full_q.clear();
         self.arm.chain.link_poses_into(q, &mut self.poses);
         self.arm.distance_at(&self.poses, self.scene)
     }
@@ -357,7 +365,25 @@ impl Obstruction for ArmInScene<'_> {
             return false;
         }
         self.arm.chain.link_poses_into(q, &mut self.poses);
-        (obstacles && self.arm.collides(&self.poses, self.scene, first_moved))
+        // each shape's verdict kept: a slide that follows starts from them
+        self.full_q.clear();
+        self.full_q.extend_from_slice(q);
+        self.full.iter_mut().for_each(|v| *v = Verdict::Unknown);
+        let (arm, scene) = (self.arm, self.scene);
+        let blocked_by_obstacle = obstacles
+            && arm.shapes.iter().enumerate().any(|(i, ls)| {
+                if ls.last_q_index < first_moved {
+                    return false;
+                }
+                let blocked = arm.shape_collides(ls, &(self.poses[ls.link] * ls.local), scene);
+                self.full[i] = if blocked {
+                    Verdict::Blocked
+                } else {
+                    Verdict::Free
+                };
+                blocked
+            });
+        blocked_by_obstacle
             || self
                 .arm
                 .self_touches(&self.poses, first_moved, &self.excluded)
@@ -389,11 +415,15 @@ impl Obstruction for ArmInScene<'_> {
 
     fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
         let arm = self.arm;
-        self.memo
-            .get_or_insert_with(|| {
-                SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
-            })
-            .begin(&arm.chain, xs, cand);
+        let memo = self.memo.get_or_insert_with(|| {
+            SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
+        });
+        memo.begin(&arm.chain, xs, cand);
+        if self.full_q == cand {
+            // the step's candidate is the subset of every joint: its poses and verdicts are known
+            let last_q = arm.shapes.iter().map(|s| s.last_q_index);
+            memo.seed_full(&arm.chain, &self.poses, &self.full, last_q);
+        }
     }
 
     fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {

@@ -154,6 +154,58 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_slides_shared_verdicts_are_the_direct_tests() {
+        use crate::ds::Obstruction;
+        use rand::{RngExt, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+
+        // Subsets in a scrambled order after the candidate's own test, as a
+        // slide asks them: the seeded memo and the last blocker must not change
+        // a verdict.
+        let arm = arm();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // cubes all round the arm, so that every link blocks some steps
+        let cubes: Vec<Body> = (0..12)
+            .map(|_| {
+                let d = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)).normalize();
+                let at = d * rng.random_range(0.1..0.25);
+                cube([at.x, at.y, at.z], 0.03)
+            })
+            .collect();
+        let scene = Scene::new(&cubes, &[]).unwrap();
+        let mut checker = arm.checker(&scene);
+        let (mut steps, mut asked) = (0, 0);
+        for _ in 0..20_000 {
+            let xs: Vec<f64> = (0..4).map(|_| rng.random_range(-1.5..1.5)).collect();
+            let cand: Vec<f64> = xs.iter().map(|x| x + rng.random_range(-0.3..0.3)).collect();
+            if arm.in_collision(&xs, &scene).unwrap() || !checker.blocks(&cand, 0) {
+                continue;
+            }
+            steps += 1;
+            checker.begin_subsets(&xs, &cand);
+            let mut masks: Vec<u32> = (1..15).collect();
+            masks.sort_by_key(|m| (m * 7 + steps) % 15);
+            for mask in masks {
+                let trial: Vec<f64> = (0..4)
+                    .map(|i| if mask & (1 << i) != 0 { cand[i] } else { xs[i] })
+                    .collect();
+                let first = (0..4).find(|&i| trial[i] != xs[i]).unwrap_or(4);
+                let direct = arm.in_collision(&trial, &scene).unwrap();
+                assert_eq!(
+                    checker.blocks_subset(&trial, mask, first),
+                    direct,
+                    "{xs:?} {cand:?} {mask:b}"
+                );
+                asked += usize::from(direct);
+            }
+        }
+        assert!(
+            steps > 200 && asked > 1000,
+            "{steps} blocked steps, {asked} blocked subsets"
+        );
+    }
+
     /// A serial arm of `n` revolute joints about y, each link a 5 cm capsule.
     fn long_arm(n: usize) -> Arm {
         let mut text = String::from(r#"<robot name="snake"><link name="l0"/>"#);

@@ -63,6 +63,23 @@ impl SubsetMemo {
             .for_each(|v| v.iter_mut().for_each(|x| *x = Verdict::Unknown));
     }
 
+    /// Takes what the step's direct test of the candidate (every joint
+    /// moved) found: the link poses `poses` and each shape's verdict.
+    pub(crate) fn seed_full(
+        &mut self,
+        chain: &Chain,
+        poses: &[Isometry3<f64>],
+        verdicts: &[Verdict],
+        shape_last_q: impl Iterator<Item = usize>,
+    ) {
+        for (k, link) in chain.links.iter().enumerate() {
+            self.poses[k][Self::pattern(u32::MAX, link.last_q_index)] = Some(poses[k]);
+        }
+        for ((memo, &v), d) in self.verdicts.iter_mut().zip(verdicts).zip(shape_last_q) {
+            memo[Self::pattern(u32::MAX, Some(d))] = v;
+        }
+    }
+
     /// The choices of the joints up to index `last` in `mask`.
     pub(crate) fn pattern(mask: u32, last: Option<usize>) -> usize {
         last.map_or(0, |d| (mask as usize) & ((1usize << (d + 1)) - 1))
