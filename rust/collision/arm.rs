@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 
 use super::scene::Scene;
-use super::shapes::{separation, touching, ParryShape};
+use super::shapes::{separation, touching, touching_witnessed, ParryShape, Witness};
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::Obstruction;
 use crate::error::{invalid, Error};
@@ -226,6 +226,21 @@ impl Arm {
         })
     }
 
+    /// [`Self::shape_collides`], where a hull keeps a [`Witness`] of its last
+    /// contact with each obstacle in `witnesses`.
+    fn shape_collides_witnessed(
+        &self,
+        ls: &LinkShape,
+        pose: &Isometry3<f64>,
+        scene: &Scene,
+        witnesses: &mut [Option<Witness>],
+    ) -> bool {
+        if !matches!(ls.shape, ParryShape::Hull(_)) {
+            return self.shape_collides(ls, pose, scene);
+        }
+        hull_collides(ls, pose, scene, witnesses)
+    }
+
     /// A reusable collision checker of this arm in `scene`, with its own pose buffer.
     pub fn checker<'a>(&'a self, scene: &'a Scene) -> ArmInScene<'a> {
         ArmInScene {
@@ -237,6 +252,7 @@ impl Arm {
             blocker: usize::MAX,
             full_q: Vec::with_capacity(self.dof()),
             full: vec![Verdict::Unknown; self.shapes.len()],
+            witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
         }
     }
 
@@ -331,6 +347,8 @@ pub struct ArmInScene<'a> {
     /// shape's verdict there (unknown where the test did not get to it).
     full_q: Vec<f64>,
     full: Vec<Verdict>,
+    /// Per link shape and obstacle, the witness of their last contact.
+    witnesses: Vec<Option<Witness>>,
 }
 
 impl ArmInScene<'_> {
@@ -370,12 +388,15 @@ impl Obstruction for ArmInScene<'_> {
         self.full_q.extend_from_slice(q);
         self.full.iter_mut().for_each(|v| *v = Verdict::Unknown);
         let (arm, scene) = (self.arm, self.scene);
+        let n = scene.obstacles.len();
         let blocked_by_obstacle = obstacles
             && arm.shapes.iter().enumerate().any(|(i, ls)| {
                 if ls.last_q_index < first_moved {
                     return false;
                 }
-                let blocked = arm.shape_collides(ls, &(self.poses[ls.link] * ls.local), scene);
+                let witnesses = &mut self.witnesses[i * n..(i + 1) * n];
+                let pose = self.poses[ls.link] * ls.local;
+                let blocked = arm.shape_collides_witnessed(ls, &pose, scene, witnesses);
                 self.full[i] = if blocked {
                     Verdict::Blocked
                 } else {
@@ -438,6 +459,8 @@ impl Obstruction for ArmInScene<'_> {
             return self.blocks(trial, first_moved);
         };
         let chain = &arm.chain;
+        let n = scene.obstacles.len();
+        let all_witnesses = &mut self.witnesses;
         let mut verdict = |i: usize| {
             let ls = &arm.shapes[i];
             if ls.last_q_index < first_moved {
@@ -446,7 +469,9 @@ impl Obstruction for ArmInScene<'_> {
             let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
             if memo.verdicts[i][key] == Verdict::Unknown {
                 let pose = memo.pose(chain, ls.link, mask) * ls.local;
-                memo.verdicts[i][key] = if arm.shape_collides(ls, &pose, scene) {
+                let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
+                memo.verdicts[i][key] = if arm.shape_collides_witnessed(ls, &pose, scene, witnesses)
+                {
                     Verdict::Blocked
                 } else {
                     Verdict::Free
@@ -468,4 +493,23 @@ impl Obstruction for ArmInScene<'_> {
         }
         false
     }
+}
+
+/// [`Arm::shape_collides`] for a hull shape with its witnesses (kept out of
+/// line: the capsules' loop stays as small as it was).
+#[inline(never)]
+fn hull_collides(
+    ls: &LinkShape,
+    pose: &Isometry3<f64>,
+    scene: &Scene,
+    witnesses: &mut [Option<Witness>],
+) -> bool {
+    let mut aabb = None;
+    scene.obstacles.iter().zip(witnesses).any(|(ob, w)| {
+        !ls.shape.surely_apart(pose, &ob.aabb)
+            && aabb
+                .get_or_insert_with(|| ls.shape.aabb(pose))
+                .intersects(&ob.aabb)
+            && touching_witnessed(pose, &ls.shape, &ob.pose, &ob.shape, w)
+    })
 }

@@ -267,4 +267,57 @@ mod tests {
             "{agree} {touches} {near}"
         );
     }
+
+    #[test]
+    fn a_contact_witness_answers_as_gjk_does_along_a_path() {
+        use crate::collision::shapes::{touching, touching_witnessed, ParryShape, Witness};
+        use crate::kinematics::Primitive;
+        // A link-like hull pressed into a box and slid along it in small
+        // steps, as a slide's subsets and steps move it: the witness kept
+        // from the last contact must give GJK's verdict every time, and spare
+        // GJK for most of the contacts.
+        let hull = ParryShape::new(&Primitive::ConvexHull {
+            points: lumpy(2000, 5),
+        })
+        .unwrap();
+        let cube = ParryShape::new(&Primitive::Box {
+            half_extents: Vector3::new(0.03, 0.02, 0.04),
+        })
+        .unwrap();
+        let at = Isometry3::identity();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut contacts, mut certified) = (0, 0);
+        for _ in 0..40 {
+            let mut pose = random_pose(&mut rng, 0.07);
+            let mut witness = None;
+            for _ in 0..200 {
+                let step = Vector3::from_fn(|_, _| rng.random_range(-0.002..0.002));
+                let turn = UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| {
+                    rng.random_range(-0.02..0.02)
+                }));
+                pose = Isometry3::from_parts(
+                    Translation3::from(pose.translation.vector + step),
+                    turn * pose.rotation,
+                );
+                let pos12 = pose.inv_mul(&at);
+                let before =
+                    witness.is_some_and(|w: crate::collision::shapes::Witness| w.certifies(&pos12));
+                let exact = touching(&pose, &hull, &at, &cube);
+                assert_eq!(
+                    touching_witnessed(&pose, &hull, &at, &cube, &mut witness),
+                    exact
+                );
+                assert!(
+                    !before || exact,
+                    "a witness certified a pair GJK finds apart"
+                );
+                contacts += usize::from(exact);
+                certified += usize::from(before);
+            }
+        }
+        assert!(
+            contacts > 1000 && certified * 2 > contacts,
+            "{contacts} contacts, {certified} certified"
+        );
+    }
 }

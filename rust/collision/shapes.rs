@@ -3,8 +3,9 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::details::{
-    distance_support_map_support_map, intersection_test_support_map_support_map,
+    distance_support_map_support_map, intersection_test_support_map_support_map_with_params,
 };
+use parry3d_f64::query::gjk::VoronoiSimplex;
 use parry3d_f64::query::{self, PointQuery};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape, SupportMap};
 
@@ -154,6 +155,7 @@ impl ParryShape {
     /// True when a cheap bound proves the shape at `pose` cannot reach the
     /// box `aabb`: a hull's bounding sphere lies wholly outside it. False
     /// says nothing (the exact tests decide), so verdicts never change.
+    #[inline(always)] // called per pair: out of line it cost 3 % of the trials bench
     pub(crate) fn surely_apart(&self, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
         match self {
             ParryShape::Hull(h) => {
@@ -252,6 +254,32 @@ pub fn hull_triangles(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, Error> {
         .collect()
 }
 
+/// How far inside the witness's tetrahedron the origin must lie, m: deeper
+/// than GJK's own tolerances, so that a certified contact is one GJK finds.
+const WITNESS_MARGIN: f64 = 1e-9;
+
+/// Four pairs of points, one on each shape of a pair in its own frame, whose
+/// differences (points of the Minkowski difference) enclosed the origin at
+/// the pair's last GJK contact. While they still do, the shapes still
+/// overlap: a convex combination of the differences is a common point.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Witness([(Point3<f64>, Point3<f64>); 4]);
+
+impl Witness {
+    /// Whether the origin lies inside the tetrahedron of the four
+    /// differences at `pos12` (shape b's frame in a's), by [`WITNESS_MARGIN`]
+    /// from every face.
+    pub(crate) fn certifies(&self, pos12: &Isometry3<f64>) -> bool {
+        let p = self.0.map(|(a, b)| a.coords - (pos12 * b).coords);
+        const FACES: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 0, 2, 3], [2, 0, 1, 3], [3, 0, 1, 2]];
+        FACES.iter().all(|&[i, j, k, l]| {
+            let n = (p[k] - p[j]).cross(&(p[l] - p[j]));
+            let side = n.dot(&(p[i] - p[j])); // the face's normal toward the opposite vertex
+            side != 0.0 && -n.dot(&p[j]) * side.signum() > WITNESS_MARGIN * n.norm()
+        })
+    }
+}
+
 /// Whether two placed shapes touch or overlap (exact).
 pub(crate) fn touching(
     pa: &Isometry3<f64>,
@@ -288,7 +316,7 @@ pub(crate) fn touching(
         return if margin > 0.0 {
             distance_support_map_support_map(&pos12, a.support(), b.support()) <= margin
         } else {
-            intersection_test_support_map_support_map(&pos12, a.support(), b.support())
+            gjk_overlap(&pos12, a, b, &mut None)
         };
     }
     if margin > 0.0 {
@@ -296,6 +324,52 @@ pub(crate) fn touching(
     } else {
         query::intersection_test(pa, a.core(), pb, b.core()).unwrap_or(true)
     }
+}
+
+/// [`touching`], for a pair that keeps a [`Witness`] of its last contact.
+pub(crate) fn touching_witnessed(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+    witness: &mut Option<Witness>,
+) -> bool {
+    if ParryShape::pair_climbs(a, b) && a.margin() + b.margin() == 0.0 {
+        gjk_overlap(&pa.inv_mul(pb), a, b, witness)
+    } else {
+        touching(pa, a, pb, b)
+    }
+}
+
+/// GJK's overlap test of a hull's pair (b's frame in a's: `pos12`). A
+/// witness that still encloses the origin answers without GJK; a contact
+/// GJK finds leaves its final tetrahedron as the next witness.
+fn gjk_overlap(
+    pos12: &Isometry3<f64>,
+    a: &ParryShape,
+    b: &ParryShape,
+    witness: &mut Option<Witness>,
+) -> bool {
+    if witness.is_some_and(|w| w.certifies(pos12)) {
+        return true;
+    }
+    let mut simplex = VoronoiSimplex::new();
+    let hit = intersection_test_support_map_support_map_with_params(
+        pos12,
+        a.support(),
+        b.support(),
+        &mut simplex,
+        None,
+    )
+    .0;
+    *witness = (hit && simplex.dimension() == 3).then(|| {
+        let inv = pos12.inverse();
+        Witness([0, 1, 2, 3].map(|i| {
+            let c = simplex.point(i);
+            (c.orig1, inv * c.orig2)
+        }))
+    });
+    hit
 }
 
 /// Distance between two placed shapes, 0 when they touch or overlap.

@@ -168,7 +168,7 @@ impl Task {
 /// scene.
 pub enum TaskScene<'a> {
     Free(Unobstructed),
-    Arm(ArmInScene<'a>),
+    Arm(Box<ArmInScene<'a>>), // boxed: the checker is large, the free variant empty
 }
 
 impl Obstruction for TaskScene<'_> {
@@ -254,7 +254,7 @@ impl Task {
     /// A rollout checker of this task's world, with its own buffers.
     pub fn scene_checker(&self) -> TaskScene<'_> {
         match &self.arm {
-            Some(arm) => TaskScene::Arm(arm.checker(&self.scene)),
+            Some(arm) => TaskScene::Arm(Box::new(arm.checker(&self.scene))),
             None => TaskScene::Free(Unobstructed),
         }
     }
