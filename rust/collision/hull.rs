@@ -300,8 +300,7 @@ mod tests {
                     turn * pose.rotation,
                 );
                 let pos12 = pose.inv_mul(&at);
-                let before =
-                    witness.is_some_and(|w: crate::collision::shapes::Witness| w.certifies(&pos12));
+                let before = witness.is_some_and(|w: Witness| w.certifies(&pos12));
                 let exact = touching(&pose, &hull, &at, &cube);
                 assert_eq!(
                     touching_witnessed(&pose, &hull, &at, &cube, &mut witness),
