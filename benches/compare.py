@@ -50,8 +50,9 @@ sys.path.insert(0, str(HERE))
 
 import reference as ref  # noqa: E402
 
-from reachrl import Scene, learn, learn_many, tasks  # noqa: E402
+from reachrl import Scene, learn, learn_many  # noqa: E402
 from reachrl._defaults import DEFAULTS  # noqa: E402
+from reachrl.paper import tasks  # noqa: E402
 from reachrl.paper.config import default_config  # noqa: E402
 
 #: The paper's settings, as the box task's shipped config sets them (Figs 7-11).
