@@ -4,6 +4,7 @@ forward kinematics from the URDF, capsule-box distance and slide contact
 rewards on noisy means of the box task, so the benchmark compares equal
 work; the numba free rollout gives the NumPy reference's."""
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -86,3 +87,11 @@ def test_the_peer_rolls_out_free_space_as_the_reference(box):
         p, v, _ = ref.rollout(starts[m], box.goal, u, ds.alpha, ds.beta, ds.dt, ds.duration, lim[:, 0], lim[:, 1])
         np.testing.assert_allclose(pos[m], p, atol=1e-12)
         np.testing.assert_allclose(vel[m], v, atol=1e-9)
+
+
+@pytest.mark.parametrize("script", ["compare.py", "commands.py", "clear_path.py", "cpu_kernels.py"])
+def test_the_benchmark_scripts_start(script):
+    # their imports at least: a module moved under them once went unnoticed
+    out = subprocess.run([sys.executable, str(ROOT / "benches" / script), "--help"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "usage" in out.stdout
