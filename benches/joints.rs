@@ -53,7 +53,8 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn measure(name: &str, arm: &Arm, goal_fraction: f64) {
+/// Prints the rollouts of `arm` and returns a blocked step's cost, µs.
+fn measure(name: &str, arm: &Arm, goal_fraction: f64) -> Option<f64> {
     let limits = JointLimits::new(arm.chain.lower.clone(), arm.chain.upper.clone()).unwrap();
     let s = arm.dof();
     let ds = DynamicalSystem::new(DsParams::default(), limits.clone(), Contact::Slide).unwrap();
@@ -93,7 +94,7 @@ fn measure(name: &str, arm: &Arm, goal_fraction: f64) {
     };
     if arm.in_collision(&start, &blocked_scene).unwrap() {
         println!("{name:34} start touches the box; not measured");
-        return;
+        return None;
     }
     let free = run(&empty);
     let blocked = run(&blocked_scene);
@@ -111,6 +112,7 @@ fn measure(name: &str, arm: &Arm, goal_fraction: f64) {
         blocked * 1e6,
         ds.n_samples() - 1
     );
+    per_blocked.is_finite().then_some(per_blocked)
 }
 
 /// `cargo bench --bench joints [-- NAME]` measures the arms whose name
@@ -124,9 +126,10 @@ fn main() {
         .to_lowercase();
     let wanted = |name: &str| name.to_lowercase().contains(&only);
     let spec = ChainSpec::default();
+    let mut ratios = Vec::new();
     if wanted("HOAP-3 (capsules)") {
         let hoap3 = Arm::new(Chain::from_urdf_str(HOAP3_URDF, &spec).unwrap()).unwrap();
-        measure("HOAP-3 (capsules)", &hoap3, 1.0);
+        let _ = measure("HOAP-3 (capsules)", &hoap3, 1.0);
     }
     let Some(data) = pybullet_data() else {
         println!("pybullet_data not found: the 6- and 7-joint arms are not measured");
@@ -138,16 +141,23 @@ fn main() {
     ] {
         let text = std::fs::read_to_string(format!("{data}/{file}")).unwrap();
         let meshes = format!("{name} (meshes)");
-        if wanted(&meshes) {
+        let with_meshes = wanted(&meshes).then(|| {
             let chain = Chain::from_urdf_file(&format!("{data}/{file}"), &spec).unwrap();
-            measure(&meshes, &Arm::new(chain).unwrap(), 1.0);
-        }
+            measure(&meshes, &Arm::new(chain).unwrap(), 1.0)
+        });
         let capsules = format!("{name} (6 cm capsules)");
-        if wanted(&capsules) {
+        let with_capsules = wanted(&capsules).then(|| {
             let chain = Chain::from_urdf_str(&with_capsules(&text), &spec).unwrap();
-            measure(&capsules, &Arm::new(chain).unwrap(), 1.0);
+            measure(&capsules, &Arm::new(chain).unwrap(), 1.0)
+        });
+        if let (Some(Some(m)), Some(Some(c))) = (with_meshes, with_capsules) {
+            ratios.push(format!(
+                "{name}: a blocked step with meshes {:.2}x the capsules' (target at most 3x)",
+                m / c
+            ));
         }
     }
+    ratios.iter().for_each(|r| println!("{r}"));
 }
 
 /// An arm's collision meshes replaced by a 6 cm capsule along each link.
