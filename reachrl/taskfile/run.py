@@ -324,7 +324,7 @@ def learn_task(
         done: dict[str, Any] = read_json(out / "summary.json")
         if figures and not all((out / n).is_file() for n in FIGURES):
             best = int(done["best_learner"])
-            _draw_figures(setup, out, best, LearningResult.load(store.path(keys[best])))
+            _draw_figures(setup, out, best, LearningResult.load(store.path(keys[best])), setup.task.rollout())
             done["files"]["figures"] = list(FIGURES)
             write_json(out / "summary.json", done, strict=True)
         return done
@@ -412,15 +412,15 @@ def learn_task(
     write_json(out / "trajectory.json", companion(setup, chosen, exported, per[best]), strict=True)
     write_json(out / "summary.json", summary, strict=True)  # the results are safe before the figures
     if figures:
-        _draw_figures(setup, out, best, chosen)
+        _draw_figures(setup, out, best, chosen, unlearned)
     return summary
 
 
-def _draw_figures(setup: TaskSetup, out: Path, best: int, chosen: LearningResult) -> None:
-    """The figures ``paths`` and ``joints`` of learner ``best`` (PNG and PDF)."""
+def _draw_figures(setup: TaskSetup, out: Path, best: int, chosen: LearningResult, unlearned: Trajectory) -> None:
+    """The figures ``paths`` and ``joints`` of learner ``best`` (PNG and PDF)
+    beside the ``unlearned`` movement."""
     from ..views import drawing, task_figures
 
-    unlearned = setup.task.rollout()
     title = f"{setup.task.name}: learner {best}, {chosen.trials} trials"
     task_figures.task_paths(setup.task, unlearned, chosen.ds_trajectory, title=title, path=out / "paths")
     task_figures.joint_angles(
