@@ -137,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--figures",
         action=argparse.BooleanOptionalAction,
         default=False,
-        help="also draw the figures paths and joints (PNG, PDF) once the results are safe: matplotlib, 1-2 s more",
+        help="also draw the figures paths and joints (PNG, PDF) once the results are safe: matplotlib, about 2 s more",
     )
     learn.add_argument(
         "--dask",

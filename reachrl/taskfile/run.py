@@ -9,7 +9,7 @@ best learned joint trajectory as ``trajectory.csv`` (columns ``t``, then each
 joint's position and velocity), the fitted ``model.npz``, every learner's
 arrays in ``learners.npz``, and, when asked, the figures ``paths`` and
 ``joints`` (PNG and PDF). The figures are off by default: matplotlib's import
-and the two figures cost 1-2 s, more than the rest of a command around its
+and the two figures cost about 2 s, more than the rest of a command around its
 learning, and ``reachrl view`` shows the same interactively.
 """
 
