@@ -23,6 +23,8 @@ pub(crate) struct SubsetMemo {
     /// Per joint of the configuration: its motion at the current value and at
     /// the candidate's (two sin_cos per joint and blocked step).
     motions: Vec<[Isometry3<f64>; 2]>,
+    /// The joint values those motions are of (NaN before the first step).
+    values: Vec<[f64; 2]>,
     /// Per link: its pose for each pattern of the joints up to its last one.
     poses: Vec<Vec<Option<Isometry3<f64>>>>,
     /// Per link shape: its verdict for each pattern.
@@ -36,6 +38,7 @@ impl SubsetMemo {
         let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
         Self {
             motions: vec![[Isometry3::identity(); 2]; chain.dof()],
+            values: vec![[f64::NAN; 2]; chain.dof()],
             poses: chain
                 .links
                 .iter()
@@ -48,11 +51,21 @@ impl SubsetMemo {
     }
 
     /// Forgets the last step and computes each joint's two motions, at `xs`
-    /// and at `cand`.
+    /// and at `cand`. A joint's value at `xs` is usually one of its two values
+    /// of the last blocked step (where it stopped or where it moved to), whose
+    /// motion is reused: the same value, the same bits.
     pub(crate) fn begin(&mut self, chain: &Chain, xs: &[f64], cand: &[f64]) {
         for joint in &chain.joints {
             if let Some(d) = joint.q_index {
-                self.motions[d] = [joint.motion(xs[d]), joint.motion(cand[d])];
+                // bit for bit: -0.0 == 0.0 but their motions' zeros differ in sign
+                let same = |v: f64| v.to_bits() == xs[d].to_bits();
+                let at_xs = match self.values[d] {
+                    [x, _] if same(x) => self.motions[d][0],
+                    [_, c] if same(c) => self.motions[d][1],
+                    _ => joint.motion(xs[d]),
+                };
+                self.motions[d] = [at_xs, joint.motion(cand[d])];
+                self.values[d] = [xs[d], cand[d]];
             }
         }
         self.poses
