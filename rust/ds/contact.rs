@@ -90,13 +90,14 @@ impl SlideSubsets {
     /// `ws.trial`; false if none is free.
     pub(crate) fn slide<O: Obstruction>(&self, ws: &mut Workspace, obstruction: &mut O) -> bool {
         obstruction.begin_subsets(&ws.xs, &ws.cand);
+        for (d2, (c, x)) in ws.step2.iter_mut().zip(ws.cand.iter().zip(&ws.xs)) {
+            *d2 = (c - x).powi(2);
+        }
         for &(begin, end) in &self.groups {
             ws.ranked.clear();
             for &mask in &self.masks[begin..end] {
-                let len2: f64 = (0..ws.xs.len())
-                    .filter(|i| mask & (1 << i) != 0)
-                    .map(|i| (ws.cand[i] - ws.xs[i]).powi(2))
-                    .sum();
+                // the joints of the mask in increasing order, as a filter over all of them
+                let len2: f64 = set_bits(mask).map(|i| ws.step2[i]).sum();
                 if len2 > 0.0 {
                     ws.ranked.push((len2, mask));
                 }
@@ -122,6 +123,15 @@ impl SlideSubsets {
     }
 }
 
+/// The indices of the set bits of `mask`, lowest first.
+fn set_bits(mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::successors((mask != 0).then_some(mask), |&m| {
+        let rest = m & (m - 1);
+        (rest != 0).then_some(rest)
+    })
+    .map(|m| m.trailing_zeros() as usize)
+}
+
 /// The largest binomial coefficient `C(s, s/2)`: how many subsets one size
 /// group holds at most.
 pub(crate) fn largest_group(s: usize) -> usize {
@@ -141,6 +151,9 @@ mod tests {
             vec![0b011, 0b101, 0b110, 0b001, 0b010, 0b100]
         );
         assert_eq!(subsets.groups, vec![(0, 3), (3, 6)]);
+        assert_eq!(set_bits(0b1011).collect::<Vec<_>>(), vec![0, 1, 3]);
+        assert_eq!(set_bits(0).count(), 0);
+        assert_eq!(set_bits(1 << 31).collect::<Vec<_>>(), vec![31]);
         assert_eq!(largest_group(4), 6);
         assert_eq!(largest_group(7), 35);
     }

@@ -164,6 +164,8 @@ pub struct Workspace {
     trial: Vec<f64>,
     /// Subsets of one size with their squared step lengths, for `slide`.
     ranked: Vec<(f64, u32)>,
+    /// Each joint's squared step from `xs` to `cand`, for `slide`.
+    step2: Vec<f64>,
 }
 
 impl Workspace {
@@ -174,6 +176,7 @@ impl Workspace {
             cand: vec![0.0; s],
             trial: vec![0.0; s],
             ranked: Vec::with_capacity(largest_group(s)),
+            step2: vec![0.0; s],
         }
     }
 }
