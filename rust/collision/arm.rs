@@ -467,17 +467,19 @@ impl Obstruction for ArmInScene<'_> {
                 return Verdict::Free; // unmoved since the last free configuration
             }
             let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
-            if memo.verdicts[i][key] == Verdict::Unknown {
-                let pose = memo.pose(chain, ls.link, mask) * ls.local;
-                let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
-                memo.verdicts[i][key] = if arm.shape_collides_witnessed(ls, &pose, scene, witnesses)
-                {
-                    Verdict::Blocked
-                } else {
-                    Verdict::Free
-                };
+            let known = memo.verdict(i, key);
+            if known != Verdict::Unknown {
+                return known;
             }
-            memo.verdicts[i][key]
+            let pose = memo.pose(chain, ls.link, mask) * ls.local;
+            let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
+            let v = if arm.shape_collides_witnessed(ls, &pose, scene, witnesses) {
+                Verdict::Blocked
+            } else {
+                Verdict::Free
+            };
+            memo.set_verdict(i, key, v);
+            v
         };
         // A subset is blocked when any shape is, whichever is asked first:
         // the shape that blocked the last subset usually blocks this one too,

@@ -25,10 +25,15 @@ pub(crate) struct SubsetMemo {
     motions: Vec<[Isometry3<f64>; 2]>,
     /// The joint values those motions are of (NaN before the first step).
     values: Vec<[f64; 2]>,
-    /// Per link: its pose for each pattern of the joints up to its last one.
-    poses: Vec<Vec<Option<Isometry3<f64>>>>,
-    /// Per link shape: its verdict for each pattern.
-    pub(crate) verdicts: Vec<Vec<Verdict>>,
+    /// Per link: its pose for each pattern of the joints up to its last one,
+    /// valid when stamped with this step's `stamp`.
+    poses: Vec<Vec<(u32, Isometry3<f64>)>>,
+    /// Per link shape: its verdict for each pattern, Unknown unless stamped
+    /// with this step's `stamp`.
+    verdicts: Vec<Vec<(u32, Verdict)>>,
+    /// The blocked step the entries are of: a new step forgets them all by
+    /// moving on, without writing them.
+    stamp: u32,
 }
 
 impl SubsetMemo {
@@ -42,11 +47,12 @@ impl SubsetMemo {
             poses: chain
                 .links
                 .iter()
-                .map(|l| vec![None; patterns(l.last_q_index)])
+                .map(|l| vec![(0, Isometry3::identity()); patterns(l.last_q_index)])
                 .collect(),
             verdicts: shape_last_q
-                .map(|d| vec![Verdict::Unknown; patterns(Some(d))])
+                .map(|d| vec![(0, Verdict::Unknown); patterns(Some(d))])
                 .collect(),
+            stamp: 0,
         }
     }
 
@@ -68,12 +74,26 @@ impl SubsetMemo {
                 self.values[d] = [xs[d], cand[d]];
             }
         }
-        self.poses
-            .iter_mut()
-            .for_each(|v| v.iter_mut().for_each(|p| *p = None));
-        self.verdicts
-            .iter_mut()
-            .for_each(|v| v.iter_mut().for_each(|x| *x = Verdict::Unknown));
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            // after 2^32 steps: clear the stamps once rather than read an old one as new
+            self.poses.iter_mut().flatten().for_each(|p| p.0 = 0);
+            self.verdicts.iter_mut().flatten().for_each(|v| v.0 = 0);
+            self.stamp = 1;
+        }
+    }
+
+    /// Shape `i`'s verdict for pattern `key` this step.
+    pub(crate) fn verdict(&self, i: usize, key: usize) -> Verdict {
+        match self.verdicts[i][key] {
+            (s, v) if s == self.stamp => v,
+            _ => Verdict::Unknown,
+        }
+    }
+
+    /// Records shape `i`'s verdict for pattern `key` this step.
+    pub(crate) fn set_verdict(&mut self, i: usize, key: usize, v: Verdict) {
+        self.verdicts[i][key] = (self.stamp, v);
     }
 
     /// Takes what the step's direct test of the candidate (every joint
@@ -86,10 +106,12 @@ impl SubsetMemo {
         shape_last_q: impl Iterator<Item = usize>,
     ) {
         for (k, link) in chain.links.iter().enumerate() {
-            self.poses[k][Self::pattern(u32::MAX, link.last_q_index)] = Some(poses[k]);
+            self.poses[k][Self::pattern(u32::MAX, link.last_q_index)] = (self.stamp, poses[k]);
         }
         for ((memo, &v), d) in self.verdicts.iter_mut().zip(verdicts).zip(shape_last_q) {
-            memo[Self::pattern(u32::MAX, Some(d))] = v;
+            if v != Verdict::Unknown {
+                memo[Self::pattern(u32::MAX, Some(d))] = (self.stamp, v);
+            }
         }
     }
 
@@ -101,7 +123,8 @@ impl SubsetMemo {
     /// The pose of link `k` for the joint choices `mask`.
     pub(crate) fn pose(&mut self, chain: &Chain, k: usize, mask: u32) -> Isometry3<f64> {
         let key = Self::pattern(mask, chain.links[k].last_q_index);
-        if let Some(p) = self.poses[k][key] {
+        let (stamp, p) = self.poses[k][key];
+        if stamp == self.stamp {
             return p;
         }
         let p = if k == 0 {
@@ -114,7 +137,31 @@ impl SubsetMemo {
                 .map(|d| &self.motions[d][usize::from(mask & (1 << d) != 0)]);
             chain.place(&parent, joint, motion)
         };
-        self.poses[k][key] = Some(p);
+        self.poses[k][key] = (self.stamp, p);
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{ChainSpec, HOAP3_URDF};
+
+    #[test]
+    fn a_new_step_forgets_the_last_ones_verdicts_even_as_the_stamp_wraps() {
+        let chain = Chain::from_urdf_str(HOAP3_URDF, &ChainSpec::default()).unwrap();
+        let mut memo = SubsetMemo::new(&chain, [1, 3].into_iter());
+        let (xs, cand) = ([0.0; 4], [0.1; 4]);
+        for start in [0, u32::MAX - 1] {
+            memo.stamp = start;
+            memo.begin(&chain, &xs, &cand);
+            memo.set_verdict(1, 5, Verdict::Blocked);
+            let pose = memo.pose(&chain, chain.links.len() - 1, 0b1111);
+            assert_eq!(memo.verdict(1, 5), Verdict::Blocked);
+            memo.begin(&chain, &xs, &cand);
+            assert_eq!(memo.verdict(1, 5), Verdict::Unknown, "from stamp {start}");
+            assert_eq!(memo.verdict(0, 1), Verdict::Unknown);
+            assert_eq!(memo.pose(&chain, chain.links.len() - 1, 0b1111), pose);
+        }
     }
 }
