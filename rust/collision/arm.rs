@@ -2,9 +2,9 @@
 //! rollout's obstruction.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::bounding_volume::BoundingVolume;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 
-use super::scene::Scene;
+use super::scene::{Placed, Scene};
 use super::shapes::{separation, touching, touching_witnessed, ParryShape, Witness};
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::Obstruction;
@@ -214,15 +214,9 @@ impl Arm {
         pose: &Isometry3<f64>,
         scene: &Scene,
     ) -> bool {
-        // The shape's own box is computed once, and only when some obstacle
-        // is not already ruled out by a cheaper bound.
         let mut aabb = None;
         scene.obstacles.iter().any(|ob| {
-            !ls.shape.surely_apart(pose, &ob.aabb)
-                && aabb
-                    .get_or_insert_with(|| ls.shape.aabb(pose))
-                    .intersects(&ob.aabb)
-                && touching(pose, &ls.shape, &ob.pose, &ob.shape)
+            may_touch(ls, pose, ob, &mut aabb) && touching(pose, &ls.shape, &ob.pose, &ob.shape)
         })
     }
 
@@ -508,10 +502,19 @@ fn hull_collides(
 ) -> bool {
     let mut aabb = None;
     scene.obstacles.iter().zip(witnesses).any(|(ob, w)| {
-        !ls.shape.surely_apart(pose, &ob.aabb)
-            && aabb
-                .get_or_insert_with(|| ls.shape.aabb(pose))
-                .intersects(&ob.aabb)
+        may_touch(ls, pose, ob, &mut aabb)
             && touching_witnessed(pose, &ls.shape, &ob.pose, &ob.shape, w)
     })
+}
+
+/// The cheap bounds before a pair's exact test: false when the shape's
+/// sphere or box misses the obstacle's box. The shape's own box is computed
+/// once (into `aabb`), and only when some obstacle is not already ruled out
+/// by the sphere.
+#[inline(always)]
+fn may_touch(ls: &LinkShape, pose: &Isometry3<f64>, ob: &Placed, aabb: &mut Option<Aabb>) -> bool {
+    !ls.shape.surely_apart(pose, &ob.aabb)
+        && aabb
+            .get_or_insert_with(|| ls.shape.aabb(pose))
+            .intersects(&ob.aabb)
 }
