@@ -245,6 +245,7 @@ impl Arm {
             excluded: vec![false; self.self_pairs.len()],
             blocker: usize::MAX,
             full_q: Vec::with_capacity(self.dof()),
+            full_motions: vec![Isometry3::identity(); self.dof()],
             full: vec![Verdict::Unknown; self.shapes.len()],
             witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
         }
@@ -337,9 +338,11 @@ pub struct ArmInScene<'a> {
     excluded: Vec<bool>,
     /// The link shape that blocked the last subset `slide` tried.
     blocker: usize,
-    /// The configuration of the last [`Obstruction::blocks`] and each
-    /// shape's verdict there (unknown where the test did not get to it).
+    /// The configuration of the last [`Obstruction::blocks`], its joints'
+    /// motions and each shape's verdict there (unknown where the test did
+    /// not get to it).
     full_q: Vec<f64>,
+    full_motions: Vec<Isometry3<f64>>,
     full: Vec<Verdict>,
     /// Per link shape and obstacle, the witness of their last contact.
     witnesses: Vec<Option<Witness>>,
@@ -376,7 +379,9 @@ impl Obstruction for ArmInScene<'_> {
         if !obstacles && !self.arm.self_collision() {
             return false;
         }
-        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm
+            .chain
+            .link_poses_and_motions_into(q, &mut self.poses, &mut self.full_motions);
         // each shape's verdict kept: a slide that follows starts from them
         self.full_q.clear();
         self.full_q.extend_from_slice(q);
@@ -433,8 +438,14 @@ impl Obstruction for ArmInScene<'_> {
         let memo = self.memo.get_or_insert_with(|| {
             SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
         });
-        memo.begin(&arm.chain, xs, cand);
-        if self.full_q == cand {
+        let known = self.full_q == cand;
+        memo.begin(
+            &arm.chain,
+            xs,
+            cand,
+            known.then_some(&self.full_motions[..]),
+        );
+        if known {
             // the step's candidate is the subset of every joint: its poses and verdicts are known
             let last_q = arm.shapes.iter().map(|s| s.last_q_index);
             memo.seed_full(&arm.chain, &self.poses, &self.full, last_q);

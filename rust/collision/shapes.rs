@@ -144,7 +144,7 @@ impl ParryShape {
             // A segment's box is its two end points' (parry's generic path
             // queries six support points).
             ParryShape::Capsule(seg, r) => {
-                let (a, b) = (pose * seg.a, pose * seg.b);
+                let (a, b) = ends(pose, seg);
                 Aabb::new(a.inf(&b), a.sup(&b)).loosened(*r)
             }
             ParryShape::Hull(h) => h.aabb(pose),
@@ -183,6 +183,33 @@ impl ParryShape {
     }
 }
 
+/// `pose * seg.a` and `pose * seg.b` for a capsule's core segment, which
+/// runs along z from `-h` to `h` ([`ParryShape::new`]): the end points are
+/// `t -+ R (0, 0, h)`, the rotated half-axis computed once, with the terms
+/// of the rotation that multiply the axis's zeros left out. The numbers are
+/// the full products' (each term left out is an exact 0; negating an input
+/// negates every product exactly), up to the sign of an exact zero.
+#[inline(always)]
+fn ends(pose: &Isometry3<f64>, seg: &Segment) -> (Point3<f64>, Point3<f64>) {
+    let h = seg.b.z;
+    let (q, w) = (
+        pose.rotation.as_ref().vector(),
+        pose.rotation.as_ref().scalar(),
+    );
+    // nalgebra's `q * v`: t = 2 (q x v), then t w + q x t + v
+    let t = Vector3::new(q[1] * h * 2.0, -(q[0] * h) * 2.0, 0.0);
+    let half_axis = Vector3::new(
+        t[0] * w - q[2] * t[1],
+        t[1] * w + q[2] * t[0],
+        (q[0] * t[1] - q[1] * t[0]) + h,
+    );
+    let centre = pose.translation.vector;
+    (
+        Point3::from(centre - half_axis),
+        Point3::from(centre + half_axis),
+    )
+}
+
 /// A capsule against a box, seen from the box's frame.
 struct CapsuleInBox {
     a: Point3<f64>,
@@ -203,10 +230,10 @@ fn capsule_in_box_frame(
         (ParryShape::Cuboid(c), ParryShape::Capsule(seg, r)) => (seg, *r, pb, c, pa),
         _ => return None,
     };
-    let to_box = pc.inv_mul(ps);
+    let (a, b) = ends(&pc.inv_mul(ps), seg);
     Some(CapsuleInBox {
-        a: to_box * seg.a,
-        b: to_box * seg.b,
+        a,
+        b,
         radius: r,
         half: cuboid.half_extents,
     })
@@ -389,6 +416,21 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
+
+    #[test]
+    fn a_capsules_ends_are_nalgebras_products() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut x = || rng.random_range(-3.0f64..3.0);
+        for _ in 0..2000 {
+            let h = x().abs();
+            let seg = Segment::new(Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h));
+            let pose = Isometry3::from_parts(
+                Translation3::new(x(), x(), x()),
+                UnitQuaternion::from_euler_angles(x(), x(), x()),
+            );
+            assert_eq!(ends(&pose, &seg), (pose * seg.a, pose * seg.b));
+        }
+    }
 
     #[test]
     fn a_cubes_hull_is_twelve_triangles_of_its_corners() {

@@ -57,10 +57,17 @@ impl SubsetMemo {
     }
 
     /// Forgets the last step and computes each joint's two motions, at `xs`
-    /// and at `cand`. A joint's value at `xs` is usually one of its two values
-    /// of the last blocked step (where it stopped or where it moved to), whose
+    /// and at `cand` (`at_cand`, when the step's test of the candidate kept
+    /// them). A joint's value at `xs` is usually one of its two values of the
+    /// last blocked step (where it stopped or where it moved to), whose
     /// motion is reused: the same value, the same bits.
-    pub(crate) fn begin(&mut self, chain: &Chain, xs: &[f64], cand: &[f64]) {
+    pub(crate) fn begin(
+        &mut self,
+        chain: &Chain,
+        xs: &[f64],
+        cand: &[f64],
+        at_cand: Option<&[Isometry3<f64>]>,
+    ) {
         for joint in &chain.joints {
             if let Some(d) = joint.q_index {
                 // bit for bit: -0.0 == 0.0 but their motions' zeros differ in sign
@@ -70,7 +77,8 @@ impl SubsetMemo {
                     [_, c] if same(c) => self.motions[d][1],
                     _ => joint.motion(xs[d]),
                 };
-                self.motions[d] = [at_xs, joint.motion(cand[d])];
+                let at_cand = at_cand.map_or_else(|| joint.motion(cand[d]), |m| m[d]);
+                self.motions[d] = [at_xs, at_cand];
                 self.values[d] = [xs[d], cand[d]];
             }
         }
@@ -154,11 +162,11 @@ mod tests {
         let (xs, cand) = ([0.0; 4], [0.1; 4]);
         for start in [0, u32::MAX - 1] {
             memo.stamp = start;
-            memo.begin(&chain, &xs, &cand);
+            memo.begin(&chain, &xs, &cand, None);
             memo.set_verdict(1, 5, Verdict::Blocked);
             let pose = memo.pose(&chain, chain.links.len() - 1, 0b1111);
             assert_eq!(memo.verdict(1, 5), Verdict::Blocked);
-            memo.begin(&chain, &xs, &cand);
+            memo.begin(&chain, &xs, &cand, None);
             assert_eq!(memo.verdict(1, 5), Verdict::Unknown, "from stamp {start}");
             assert_eq!(memo.verdict(0, 1), Verdict::Unknown);
             assert_eq!(memo.pose(&chain, chain.links.len() - 1, 0b1111), pose);

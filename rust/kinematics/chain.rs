@@ -25,11 +25,53 @@ pub struct ChainJoint {
     pub axis: Vector3<f64>,
     /// Index in `q` of a movable joint, None for a fixed one.
     pub q_index: Option<usize>,
-    /// Whether `origin` is exactly the identity (then FK skips the product).
-    pub origin_is_identity: bool,
+    /// What `origin` is, so that forward kinematics skips the arithmetic of
+    /// its identity parts.
+    pub origin_kind: OriginKind,
+    /// For a revolute or continuous joint about a coordinate axis (`axis` is
+    /// plus or minus x, y or z), that axis's index: its motion's quaternion
+    /// then has two zero components (see [`about_axis`]).
+    pub axis_index: Option<usize>,
+}
+
+/// What a joint's fixed origin is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OriginKind {
+    Identity,
+    /// A translation only (its rotation is exactly the identity).
+    Translation,
+    General,
 }
 
 impl ChainJoint {
+    /// A joint; `axis` must already be a unit vector for a moving joint.
+    pub fn new(
+        name: String,
+        kind: JointKind,
+        origin: Isometry3<f64>,
+        axis: Vector3<f64>,
+        q_index: Option<usize>,
+    ) -> Self {
+        let origin_kind = if origin == Isometry3::identity() {
+            OriginKind::Identity
+        } else if origin.rotation == UnitQuaternion::identity() {
+            OriginKind::Translation
+        } else {
+            OriginKind::General
+        };
+        let rotates = matches!(kind, JointKind::Revolute | JointKind::Continuous);
+        let on_coordinate_axis = axis.iter().filter(|a| **a != 0.0).count() == 1;
+        Self {
+            axis_index: (rotates && on_coordinate_axis).then(|| axis.iamax()),
+            name,
+            kind,
+            origin,
+            axis,
+            q_index,
+            origin_kind,
+        }
+    }
+
     /// The joint's motion at value `q`: a rotation about (revolute,
     /// continuous) or a translation along (prismatic) its unit axis.
     #[inline]
@@ -45,6 +87,41 @@ impl ChainJoint {
             ),
         }
     }
+}
+
+/// `p * m` for a rotation `m` about coordinate axis `k`, whose vector part is
+/// zero but for component `k`: the eight products of nalgebra's Hamilton
+/// product (coordinates x, y, z, w) that do not vanish, summed in its order.
+#[inline(always)]
+pub fn about_axis(
+    p: &UnitQuaternion<f64>,
+    m: &UnitQuaternion<f64>,
+    k: usize,
+) -> UnitQuaternion<f64> {
+    let (p, m) = (p.as_ref(), m.as_ref());
+    let (p0, p1, p2, p3) = (p[0], p[1], p[2], p[3]);
+    let (mk, m3) = (m[k], m[3]);
+    let [x, y, z, w] = match k {
+        0 => [
+            p3 * mk + p0 * m3,
+            p1 * m3 + p2 * mk,
+            -(p1 * mk) + p2 * m3,
+            p3 * m3 - p0 * mk,
+        ],
+        1 => [
+            p0 * m3 - p2 * mk,
+            p3 * mk + p1 * m3,
+            p0 * mk + p2 * m3,
+            p3 * m3 - p1 * mk,
+        ],
+        _ => [
+            p0 * m3 + p1 * mk,
+            -(p0 * mk) + p1 * m3,
+            p3 * mk + p2 * m3,
+            p3 * m3 - p2 * mk,
+        ],
+    };
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z))
 }
 
 /// The smallest size, radius or length a shape may have, metres: smaller
@@ -148,38 +225,61 @@ impl Chain {
     /// World poses of every link (`poses.len() == links.len()`), written into
     /// `poses` without allocating. `q` must have `dof()` entries.
     pub fn link_poses_into(&self, q: &[f64], poses: &mut [Isometry3<f64>]) {
-        let mut current = Isometry3::identity();
-        poses[0] = current;
+        poses[0] = Isometry3::identity();
         for (j, joint) in self.joints.iter().enumerate() {
-            // The same products, in the same order, as `place`.
-            if !joint.origin_is_identity {
-                current *= joint.origin;
-            }
-            if let Some(d) = joint.q_index {
-                current *= joint.motion(q[d]);
-            }
-            poses[j + 1] = current;
+            let motion = joint.q_index.map(|d| joint.motion(q[d]));
+            poses[j + 1] = self.place(&poses[j], joint, motion.as_ref());
+        }
+    }
+
+    /// [`Self::link_poses_into`] that also keeps each movable joint's
+    /// motion at `q` (`motions.len() == dof()`).
+    pub fn link_poses_and_motions_into(
+        &self,
+        q: &[f64],
+        poses: &mut [Isometry3<f64>],
+        motions: &mut [Isometry3<f64>],
+    ) {
+        poses[0] = Isometry3::identity();
+        for (j, joint) in self.joints.iter().enumerate() {
+            let motion = joint.q_index.map(|d| {
+                motions[d] = joint.motion(q[d]);
+                &motions[d]
+            });
+            poses[j + 1] = self.place(&poses[j], joint, motion);
         }
     }
 
     /// The pose of `joint`'s child link from its parent's pose and the joint's
-    /// motion at its value (None for a fixed joint): `parent * origin * motion`.
-    #[inline]
+    /// motion at its value (None for a fixed joint): `parent * origin * motion`,
+    /// leaving out the products by the identity parts of `origin` and of a
+    /// rotation's motion (its zero translation) and [`about_axis`]'s zero
+    /// terms. Each term left out is a product with an exact 0 or 1, so the
+    /// numbers are the full product's (up to the sign of an exact zero).
+    #[inline(always)]
     pub fn place(
         &self,
         parent: &Isometry3<f64>,
         joint: &ChainJoint,
         motion: Option<&Isometry3<f64>>,
     ) -> Isometry3<f64> {
-        let mut pose = if joint.origin_is_identity {
-            *parent
-        } else {
-            parent * joint.origin
+        let pose = match joint.origin_kind {
+            OriginKind::Identity => *parent,
+            OriginKind::Translation => Isometry3::from_parts(
+                Translation3::from(
+                    parent.translation.vector + parent.rotation * joint.origin.translation.vector,
+                ),
+                parent.rotation,
+            ),
+            OriginKind::General => parent * joint.origin,
         };
-        if let Some(m) = motion {
-            pose *= m;
+        match (motion, joint.axis_index) {
+            (None, _) => pose,
+            (Some(m), Some(k)) => {
+                Isometry3::from_parts(pose.translation, about_axis(&pose.rotation, &m.rotation, k))
+            }
+            (Some(m), None) => pose * m,
         }
-        pose
     }
 
     /// World poses of every link.
@@ -245,6 +345,66 @@ pub(crate) mod tests {
     fn hand(chain: &Chain, q_deg: [f64; 4]) -> Vector3<f64> {
         let q: Vec<f64> = q_deg.iter().map(|d| d.to_radians()).collect();
         chain.fk(&q).unwrap().translation.vector
+    }
+
+    #[test]
+    fn the_shortened_products_are_nalgebras_numbers() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut angle = || rng.random_range(-4.0..4.0);
+        for _ in 0..2000 {
+            let p = UnitQuaternion::from_euler_angles(angle(), angle(), angle());
+            let (q, t) = (angle(), Vector3::new(angle(), angle(), angle()));
+            for (k, sign) in [
+                (0, 1.0),
+                (1, 1.0),
+                (2, 1.0),
+                (0, -1.0),
+                (1, -1.0),
+                (2, -1.0),
+            ] {
+                let mut axis = Vector3::zeros();
+                axis[k] = sign;
+                let joint = ChainJoint::new(
+                    "j".into(),
+                    JointKind::Revolute,
+                    Isometry3::translation(t.x, t.y, t.z),
+                    axis,
+                    Some(0),
+                );
+                assert_eq!(
+                    (joint.origin_kind, joint.axis_index),
+                    (OriginKind::Translation, Some(k))
+                );
+                let parent = Isometry3::from_parts(Translation3::from(-t), p);
+                let motion = joint.motion(q);
+                let full = parent * joint.origin * motion;
+                // == on floats: equal numbers, a zero's sign aside
+                assert_eq!(hoap3().place(&parent, &joint, Some(&motion)), full);
+            }
+        }
+        let tilted = ChainJoint::new(
+            "j".into(),
+            JointKind::Revolute,
+            Isometry3::rotation(Vector3::x()),
+            Vector3::new(0.6, 0.8, 0.0),
+            Some(0),
+        );
+        assert_eq!(
+            (tilted.origin_kind, tilted.axis_index),
+            (OriginKind::General, None)
+        );
+        let slider = ChainJoint::new(
+            "j".into(),
+            JointKind::Prismatic,
+            Isometry3::identity(),
+            Vector3::z(),
+            Some(0),
+        );
+        assert_eq!(
+            (slider.origin_kind, slider.axis_index),
+            (OriginKind::Identity, None)
+        );
     }
 
     #[test]

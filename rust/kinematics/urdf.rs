@@ -230,18 +230,18 @@ fn chain_joint(
         Some((lo, hi))
     };
     let origin = pose(&j.origin, &format!("joint {:?}", j.name))?;
-    let joint = ChainJoint {
-        name: j.name.clone(),
-        kind,
-        origin_is_identity: origin == Isometry3::identity(),
-        origin,
-        axis: if axis.norm() > 0.0 {
-            axis.normalize()
-        } else {
-            axis
-        },
-        q_index: limits.map(|_| next_index),
+    let axis = if axis.norm() > 0.0 {
+        axis.normalize()
+    } else {
+        axis
     };
+    let joint = ChainJoint::new(
+        j.name.clone(),
+        kind,
+        origin,
+        axis,
+        limits.map(|_| next_index),
+    );
     Ok((joint, limits))
 }
 
