@@ -1,7 +1,7 @@
 //! An arm's links with their collision shapes, and the arm in a scene as the
 //! rollout's obstruction.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 
 use super::scene::{Placed, Scene};
@@ -9,7 +9,7 @@ use super::shapes::{separation, touching, touching_witnessed, ParryShape, Witnes
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::Obstruction;
 use crate::error::{invalid, Error};
-use crate::kinematics::Chain;
+use crate::kinematics::{about_axis, axis_of, Chain};
 
 /// One collision primitive of a moving link.
 pub(crate) struct LinkShape {
@@ -20,6 +20,31 @@ pub(crate) struct LinkShape {
     pub(crate) local: Isometry3<f64>,
     /// The highest configuration index that moves the shape.
     pub(crate) last_q_index: usize,
+    /// The coordinate axis `local`'s rotation turns about, if one.
+    local_axis: Option<usize>,
+}
+
+impl LinkShape {
+    /// The shape's world pose, `link * local`, for its link's pose `link`
+    /// (nalgebra's numbers, fewer products when `local` turns about an axis:
+    /// see [`about_axis`]).
+    #[inline(always)]
+    pub(crate) fn placed(&self, link: &Isometry3<f64>) -> Isometry3<f64> {
+        match self.local_axis {
+            Some(k) => Isometry3::from_parts(
+                Translation3::from(
+                    link.translation.vector + link.rotation * self.local.translation.vector,
+                ),
+                about_axis(&link.rotation, &self.local.rotation, k),
+            ),
+            None => link * self.local,
+        }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn placed_about_axis(&self) -> bool {
+        self.local_axis.is_some()
+    }
 }
 
 /// An arm's kinematic chain with its links' collision shapes.
@@ -66,6 +91,7 @@ impl Arm {
                     shape,
                     local,
                     last_q_index: link.last_q_index.unwrap_or(0),
+                    local_axis: axis_of(&local.rotation),
                 };
                 match link.last_q_index {
                     Some(_) => shapes.push(ls),
@@ -102,7 +128,7 @@ impl Arm {
         self.chain.link_poses_into(&q, &mut poses);
         let mut out = Vec::new();
         for ls in &self.base_shapes {
-            let pose = poses[ls.link] * ls.local;
+            let pose = ls.placed(&poses[ls.link]);
             for ob in &scene.obstacles {
                 if touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
                     let t = Touch {
@@ -158,7 +184,7 @@ impl Arm {
     fn pair_touches(&self, poses: &[Isometry3<f64>], k: usize) -> bool {
         let (a, b) = self.self_pairs[k];
         let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
-        let (pa, pb) = (poses[sa.link] * sa.local, poses[sb.link] * sb.local);
+        let (pa, pb) = (sa.placed(&poses[sa.link]), sb.placed(&poses[sb.link]));
         sa.shape.aabb(&pa).intersects(&sb.shape.aabb(&pb))
             && touching(&pa, &sa.shape, &pb, &sb.shape)
     }
@@ -204,7 +230,7 @@ impl Arm {
         self.shapes
             .iter()
             .filter(|s| s.last_q_index >= first_moved)
-            .any(|ls| self.shape_collides(ls, &(poses[ls.link] * ls.local), scene))
+            .any(|ls| self.shape_collides(ls, &(ls.placed(&poses[ls.link])), scene))
     }
 
     /// Whether one link shape at world pose `pose` touches an obstacle.
@@ -268,7 +294,7 @@ impl Arm {
     fn distance_at(&self, poses: &[Isometry3<f64>], scene: &Scene) -> f64 {
         let mut best = f64::INFINITY;
         for ls in &self.shapes {
-            let pose = poses[ls.link] * ls.local;
+            let pose = ls.placed(&poses[ls.link]);
             for ob in &scene.obstacles {
                 best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
             }
@@ -286,7 +312,7 @@ impl Arm {
         let mut out = vec![f64::INFINITY; names.len() * n_ob];
         for ls in &self.shapes {
             let row = names.iter().position(|n| *n == ls.link_name).unwrap_or(0);
-            let pose = poses[ls.link] * ls.local;
+            let pose = ls.placed(&poses[ls.link]);
             for (o, ob) in scene.obstacles.iter().enumerate() {
                 let d = separation(&pose, &ls.shape, &ob.pose, &ob.shape);
                 let cell = &mut out[row * n_ob + o];
@@ -301,7 +327,7 @@ impl Arm {
         let poses = self.chain.link_poses(q)?;
         let mut out = Vec::new();
         for ls in &self.shapes {
-            let pose = poses[ls.link] * ls.local;
+            let pose = ls.placed(&poses[ls.link]);
             let aabb = ls.shape.aabb(&pose);
             for ob in &scene.obstacles {
                 if aabb.intersects(&ob.aabb) && touching(&pose, &ls.shape, &ob.pose, &ob.shape) {
@@ -394,7 +420,7 @@ impl Obstruction for ArmInScene<'_> {
                     return false;
                 }
                 let witnesses = &mut self.witnesses[i * n..(i + 1) * n];
-                let pose = self.poses[ls.link] * ls.local;
+                let pose = ls.placed(&self.poses[ls.link]);
                 let blocked = arm.shape_collides_witnessed(ls, &pose, scene, witnesses);
                 self.full[i] = if blocked {
                     Verdict::Blocked
@@ -476,7 +502,7 @@ impl Obstruction for ArmInScene<'_> {
             if known != Verdict::Unknown {
                 return known;
             }
-            let pose = memo.pose(chain, ls.link, mask) * ls.local;
+            let pose = ls.placed(&memo.pose(chain, ls.link, mask));
             let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
             let v = if arm.shape_collides_witnessed(ls, &pose, scene, witnesses) {
                 Verdict::Blocked

@@ -75,6 +75,25 @@ mod tests {
     }
 
     #[test]
+    fn a_shape_is_placed_as_nalgebra_multiplies() {
+        use nalgebra::{Isometry3, UnitQuaternion};
+        let arm = arm();
+        // both capsules turn about the link's y axis: the shortened product
+        assert!(arm.shapes.iter().all(|s| s.placed_about_axis()));
+        for n in 0..200 {
+            let a = f64::from(n) * 0.1;
+            let link = Isometry3::from_parts(
+                Vector3::new(a.sin(), a.cos(), 0.3 * a).into(),
+                UnitQuaternion::from_euler_angles(a, -0.7 * a, 1.3 * a),
+            );
+            for s in &arm.shapes {
+                // == on floats: equal numbers, a zero's sign aside
+                assert_eq!(s.placed(&link), link * s.local);
+            }
+        }
+    }
+
+    #[test]
     fn forearm_capsule_against_boxes_at_known_distances() {
         let arm = arm();
         // At q = 0 the forearm axis runs along x from 0.111 to 0.282 at y = -0.111, z = 0, radius 0.022.

@@ -210,6 +210,43 @@ fn ends(pose: &Isometry3<f64>, seg: &Segment) -> (Point3<f64>, Point3<f64>) {
     )
 }
 
+/// `pc.inv_mul(ps)`, shorter when `pc`'s rotation is the identity or about
+/// one coordinate axis (a table, a shelf, a box turned about the vertical):
+/// then its inverse has two or three zero components, and the products by
+/// them are left out. The numbers are nalgebra's, up to the sign of an
+/// exact zero.
+#[inline(always)]
+fn inv_mul(pc: &Isometry3<f64>, ps: &Isometry3<f64>) -> Isometry3<f64> {
+    let (c, w) = (pc.rotation.as_ref().vector(), pc.rotation.as_ref().scalar());
+    let tr = ps.translation.vector - pc.translation.vector;
+    let k = match (c[0] != 0.0, c[1] != 0.0, c[2] != 0.0) {
+        (false, false, false) if w == 1.0 => {
+            return Isometry3::from_parts(tr.into(), ps.rotation);
+        }
+        (true, false, false) => 0,
+        (false, true, false) => 1,
+        (false, false, true) => 2,
+        _ => return pc.inv_mul(ps),
+    };
+    // the inverse (a conjugate): w and -c[k] on axis k, i and j the axes after it
+    let (ak, i, j) = (-c[k], (k + 1) % 3, (k + 2) % 3);
+    // nalgebra's `q * v`: t = 2 (a x v), then t w + a x t + v
+    let mut t = Vector3::zeros();
+    t[i] = -(ak * tr[j]) * 2.0;
+    t[j] = (ak * tr[i]) * 2.0;
+    let mut shift = tr;
+    shift[i] = (t[i] * w - ak * t[j]) + tr[i];
+    shift[j] = (t[j] * w + ak * t[i]) + tr[j];
+    // the Hamilton product (a, w) (r, r3), each coordinate's two terms left
+    let (r, r3) = (ps.rotation.as_ref().vector(), ps.rotation.as_ref().scalar());
+    let mut v = Vector3::zeros();
+    v[i] = w * r[i] - ak * r[j];
+    v[j] = w * r[j] + ak * r[i];
+    v[k] = w * r[k] + ak * r3;
+    let q = nalgebra::Quaternion::from_parts(w * r3 - ak * r[k], v);
+    Isometry3::from_parts(shift.into(), nalgebra::UnitQuaternion::new_unchecked(q))
+}
+
 /// A capsule against a box, seen from the box's frame.
 struct CapsuleInBox {
     a: Point3<f64>,
@@ -230,7 +267,7 @@ fn capsule_in_box_frame(
         (ParryShape::Cuboid(c), ParryShape::Capsule(seg, r)) => (seg, *r, pb, c, pa),
         _ => return None,
     };
-    let (a, b) = ends(&pc.inv_mul(ps), seg);
+    let (a, b) = ends(&inv_mul(pc, ps), seg);
     Some(CapsuleInBox {
         a,
         b,
@@ -416,6 +453,28 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
+
+    #[test]
+    fn a_box_frame_turned_about_an_axis_is_nalgebras_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut x = || rng.random_range(-3.0f64..3.0);
+        for n in 0..3000 {
+            let ps = Isometry3::from_parts(
+                Translation3::new(x(), x(), x()),
+                UnitQuaternion::from_euler_angles(x(), x(), x()),
+            );
+            let (angle, t) = (x(), Translation3::new(x(), x(), x()));
+            let rotation = match n % 5 {
+                0 => UnitQuaternion::identity(),
+                1 => UnitQuaternion::from_euler_angles(angle, 0.0, 0.0),
+                2 => UnitQuaternion::from_euler_angles(0.0, angle, 0.0),
+                3 => UnitQuaternion::from_euler_angles(0.0, 0.0, angle),
+                _ => UnitQuaternion::from_euler_angles(angle, x(), x()),
+            };
+            let pc = Isometry3::from_parts(t, rotation);
+            assert_eq!(inv_mul(&pc, &ps), pc.inv_mul(&ps), "case {n}");
+        }
+    }
 
     #[test]
     fn a_capsules_ends_are_nalgebras_products() {

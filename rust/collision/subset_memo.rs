@@ -128,24 +128,27 @@ impl SubsetMemo {
         last.map_or(0, |d| (mask as usize) & ((1usize << (d + 1)) - 1))
     }
 
-    /// The pose of link `k` for the joint choices `mask`.
+    /// The pose of link `k` for the joint choices `mask`: from the nearest
+    /// ancestor whose pose is known this step, down the chain.
     pub(crate) fn pose(&mut self, chain: &Chain, k: usize, mask: u32) -> Isometry3<f64> {
-        let key = Self::pattern(mask, chain.links[k].last_q_index);
-        let (stamp, p) = self.poses[k][key];
-        if stamp == self.stamp {
-            return p;
+        let key = |l: usize| Self::pattern(mask, chain.links[l].last_q_index);
+        let mut top = k;
+        while top > 0 && self.poses[top][key(top)].0 != self.stamp {
+            top -= 1;
         }
-        let p = if k == 0 {
+        let mut p = if top == 0 {
             Isometry3::identity()
         } else {
-            let parent = self.pose(chain, k - 1, mask);
-            let joint = &chain.joints[k - 1];
+            self.poses[top][key(top)].1
+        };
+        for l in top + 1..=k {
+            let joint = &chain.joints[l - 1];
             let motion = joint
                 .q_index
                 .map(|d| &self.motions[d][usize::from(mask & (1 << d) != 0)]);
-            chain.place(&parent, joint, motion)
-        };
-        self.poses[k][key] = (self.stamp, p);
+            p = chain.place(&p, joint, motion);
+            self.poses[l][key(l)] = (self.stamp, p);
+        }
         p
     }
 }

@@ -60,9 +60,8 @@ impl ChainJoint {
             OriginKind::General
         };
         let rotates = matches!(kind, JointKind::Revolute | JointKind::Continuous);
-        let on_coordinate_axis = axis.iter().filter(|a| **a != 0.0).count() == 1;
         Self {
-            axis_index: (rotates && on_coordinate_axis).then(|| axis.iamax()),
+            axis_index: rotates.then(|| coordinate_axis(&axis)).flatten(),
             name,
             kind,
             origin,
@@ -87,6 +86,18 @@ impl ChainJoint {
             ),
         }
     }
+}
+
+/// The index of the coordinate axis `v` lies on, if it does (one nonzero
+/// component).
+fn coordinate_axis(v: &Vector3<f64>) -> Option<usize> {
+    (v.iter().filter(|c| **c != 0.0).count() == 1).then(|| v.iamax())
+}
+
+/// The coordinate axis a rotation turns about, if one: the axis its
+/// quaternion's vector part lies on ([`about_axis`] multiplies by it).
+pub fn axis_of(r: &UnitQuaternion<f64>) -> Option<usize> {
+    coordinate_axis(&r.as_ref().vector().into())
 }
 
 /// `p * m` for a rotation `m` about coordinate axis `k`, whose vector part is

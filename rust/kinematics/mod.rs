@@ -13,8 +13,8 @@ mod pose_ik;
 mod urdf;
 
 pub use chain::{
-    about_axis, AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision, OriginKind,
-    Primitive, MIN_SIZE,
+    about_axis, axis_of, AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision,
+    OriginKind, Primitive, MIN_SIZE,
 };
 pub use ik::{IkOptions, IkResult, PostureOptions};
 pub use pose_ik::{PoseIkResult, PoseOptions};
