@@ -5,11 +5,13 @@ use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 
 use super::scene::{Placed, Scene};
-use super::shapes::{separation, touching, touching_witnessed, ParryShape, Witness};
+use super::shapes::{
+    capsule_core, overlap, separation, touching, touching_witnessed, ParryShape, Witness,
+};
 use super::subset_memo::{SubsetMemo, Verdict};
-use crate::ds::Obstruction;
+use crate::ds::{set_bits, Obstruction};
 use crate::error::{invalid, Error};
-use crate::kinematics::{about_axis, axis_of, Chain};
+use crate::kinematics::{about_axis, axis_of, Chain, JointKind};
 
 /// One collision primitive of a moving link.
 pub(crate) struct LinkShape {
@@ -22,6 +24,11 @@ pub(crate) struct LinkShape {
     pub(crate) last_q_index: usize,
     /// The coordinate axis `local`'s rotation turns about, if one.
     local_axis: Option<usize>,
+    /// Per joint index up to `last_q_index`, a bound, whatever the
+    /// configuration, on how far a point of the shape's core moves per unit
+    /// of that joint's motion (see [`core_reach`]); empty for shapes other
+    /// than capsules, whose overlap is not measured.
+    reach: Vec<f64>,
 }
 
 impl LinkShape {
@@ -85,6 +92,10 @@ impl Arm {
                 let shape = ParryShape::new(&c.primitive)
                     .map_err(|e| Error::Urdf(format!("link {:?}: {e}", c.link)))?;
                 let local = c.placement * shape.correction();
+                let reach = match (capsule_core(&shape), link.last_q_index) {
+                    (Some(core), Some(_)) => core_reach(&chain, i, &local, &core),
+                    _ => Vec::new(),
+                };
                 let ls = LinkShape {
                     link: i,
                     link_name: c.link.clone(),
@@ -92,6 +103,7 @@ impl Arm {
                     local,
                     last_q_index: link.last_q_index.unwrap_or(0),
                     local_axis: axis_of(&local.rotation),
+                    reach,
                 };
                 match link.last_q_index {
                     Some(_) => shapes.push(ls),
@@ -274,6 +286,10 @@ impl Arm {
             full_motions: vec![Isometry3::identity(); self.dof()],
             full: vec![Verdict::Unknown; self.shapes.len()],
             witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
+            overlap: vec![0.0; self.shapes.len()],
+            step: vec![0.0; self.dof()],
+            #[cfg(test)]
+            by_overlap: 0,
         }
     }
 
@@ -372,6 +388,14 @@ pub struct ArmInScene<'a> {
     full: Vec<Verdict>,
     /// Per link shape and obstacle, the witness of their last contact.
     witnesses: Vec<Option<Witness>>,
+    /// In a blocked step: per link shape, how far it overlaps an obstacle
+    /// at the candidate (0 where it is free or not measured), and per joint
+    /// the size of its step.
+    overlap: Vec<f64>,
+    step: Vec<f64>,
+    /// How many subset verdicts the overlap decided (for the tests).
+    #[cfg(test)]
+    pub(crate) by_overlap: usize,
 }
 
 impl ArmInScene<'_> {
@@ -476,6 +500,27 @@ impl Obstruction for ArmInScene<'_> {
             let last_q = arm.shapes.iter().map(|s| s.last_q_index);
             memo.seed_full(&arm.chain, &self.poses, &self.full, last_q);
         }
+        for (s, (c, x)) in self.step.iter_mut().zip(cand.iter().zip(xs)) {
+            *s = (c - x).abs();
+        }
+        // how deep each blocked capsule presses into an obstacle at the candidate
+        for (i, ls) in arm.shapes.iter().enumerate() {
+            self.overlap[i] = 0.0;
+            if !known || self.full[i] != Verdict::Blocked || ls.reach.is_empty() {
+                continue;
+            }
+            let pose = ls.placed(&self.poses[ls.link]);
+            let aabb = ls.shape.aabb(&pose);
+            for ob in self
+                .scene
+                .obstacles
+                .iter()
+                .filter(|ob| aabb.intersects(&ob.aabb))
+            {
+                let depth = overlap(&pose, &ls.shape, &ob.pose, &ob.shape);
+                self.overlap[i] = self.overlap[i].max(depth);
+            }
+        }
     }
 
     fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
@@ -492,6 +537,9 @@ impl Obstruction for ArmInScene<'_> {
         let chain = &arm.chain;
         let n = scene.obstacles.len();
         let all_witnesses = &mut self.witnesses;
+        let (overlap, step) = (&self.overlap, &self.step);
+        #[cfg(test)]
+        let by_overlap = &mut self.by_overlap;
         let mut verdict = |i: usize| {
             let ls = &arm.shapes[i];
             if ls.last_q_index < first_moved {
@@ -501,6 +549,21 @@ impl Obstruction for ArmInScene<'_> {
             let known = memo.verdict(i, key);
             if known != Verdict::Unknown {
                 return known;
+            }
+            if overlap[i] > 0.0 {
+                // The joints this subset leaves behind move the shape from
+                // the candidate by at most this: less than its overlap
+                // there, it still overlaps.
+                let behind = !mask & ((2u32 << ls.last_q_index) - 1);
+                let moved: f64 = set_bits(behind).map(|d| ls.reach[d] * step[d]).sum();
+                if moved + CONTACT_MARGIN < overlap[i] {
+                    #[cfg(test)]
+                    {
+                        *by_overlap += 1;
+                    }
+                    memo.set_verdict(i, key, Verdict::Blocked);
+                    return Verdict::Blocked;
+                }
             }
             let pose = ls.placed(&memo.pose(chain, ls.link, mask));
             let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
@@ -526,6 +589,43 @@ impl Obstruction for ArmInScene<'_> {
         }
         false
     }
+}
+
+/// How much deeper than the joints left behind can move it a shape must
+/// overlap an obstacle at the candidate for a subset's verdict to be taken
+/// as blocked without its test (metres): far above the rounding of either.
+const CONTACT_MARGIN: f64 = 1e-9;
+
+/// Per joint index, a bound on how far a core point of a shape on link `k`
+/// (at `local`, with core points `core`) moves per unit of the joint's
+/// motion, whatever the configuration. A rotation by `a` moves a point by at
+/// most `a` times its distance from the axis, which is at most the chain's
+/// length from the joint to the point: the joint origins' translations
+/// between them, the travel of a prismatic joint among them, and the point's
+/// distance from its link's origin. A translation by `d` moves every point
+/// by `d`. Joints past the shape's link do not move it (0).
+fn core_reach(chain: &Chain, k: usize, local: &Isometry3<f64>, core: &[Point3<f64>]) -> Vec<f64> {
+    let from_link = core
+        .iter()
+        .map(|c| (local * c).coords.norm())
+        .fold(0.0, f64::max);
+    let mut reach = vec![0.0; chain.dof()];
+    // the chain's length from link j + 1's origin (joint j's frame) out to the point
+    let mut length = from_link;
+    for j in (0..k).rev() {
+        let joint = &chain.joints[j];
+        if let Some(d) = joint.q_index {
+            reach[d] = match joint.kind {
+                JointKind::Prismatic => 1.0,
+                _ => length,
+            };
+            if joint.kind == JointKind::Prismatic {
+                length += chain.lower[d].abs().max(chain.upper[d].abs());
+            }
+        }
+        length += joint.origin.translation.vector.norm();
+    }
+    reach
 }
 
 /// [`Arm::shape_collides`] for a hull shape with its witnesses (kept out of
@@ -554,4 +654,97 @@ fn may_touch(ls: &LinkShape, pose: &Isometry3<f64>, ob: &Placed, aabb: &mut Opti
         && aabb
             .get_or_insert_with(|| ls.shape.aabb(pose))
             .intersects(&ob.aabb)
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::kinematics::ChainSpec;
+
+    /// Joints about tilted and coordinate axes, a slide, a fixed joint and
+    /// capsules placed at angles in their links.
+    const MIXED: &str = r#"<robot name="mixed">
+      <link name="base"/>
+      <joint name="a" type="revolute"><parent link="base"/><child link="l1"/>
+        <origin xyz="0 0 0.1" rpy="0.3 0 0"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <link name="l1"><collision><origin xyz="0.02 0.01 0.05" rpy="0 0.4 0.2"/>
+        <geometry><capsule radius="0.02" length="0.1"/></geometry></collision></link>
+      <joint name="b" type="prismatic"><parent link="l1"/><child link="l2"/>
+        <origin xyz="0.05 0 0.1"/><axis xyz="0.6 0 0.8"/>
+        <limit lower="-0.2" upper="0.3" effort="1" velocity="1"/></joint>
+      <link name="l2"/>
+      <joint name="c" type="revolute"><parent link="l2"/><child link="l3"/>
+        <origin xyz="0 0.07 0" rpy="0 1.2 -0.4"/><axis xyz="0.48 0.6 0.64"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <link name="l3"><collision><origin xyz="0.1 0 0" rpy="0 1.5707963 0"/>
+        <geometry><capsule radius="0.01" length="0.2"/></geometry></collision></link>
+      <joint name="f" type="fixed"><parent link="l3"/><child link="l4"/>
+        <origin xyz="0.2 0.03 0" rpy="0.5 0 0"/></joint>
+      <link name="l4"/>
+      <joint name="d" type="continuous"><parent link="l4"/><child link="l5"/>
+        <origin xyz="0 0 0.04"/><axis xyz="1 0 0"/></joint>
+      <link name="l5"><collision><origin xyz="0 0.05 0.02" rpy="1 0 0"/>
+        <geometry><capsule radius="0.01" length="0.08"/></geometry></collision></link>
+    </robot>"#;
+
+    #[test]
+    fn a_core_moves_no_farther_than_its_reach_times_the_joints_steps() {
+        let arm = Arm::new(Chain::from_urdf_str(MIXED, &ChainSpec::default()).unwrap()).unwrap();
+        assert_eq!((arm.dof(), arm.shapes.len()), (4, 3));
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut poses = vec![Isometry3::identity(); arm.chain.links.len()];
+        let core_points = |q: &[f64], poses: &mut Vec<Isometry3<f64>>| -> Vec<Point3<f64>> {
+            arm.chain.link_poses_into(q, poses);
+            arm.shapes
+                .iter()
+                .flat_map(|ls| {
+                    let pose = ls.placed(&poses[ls.link]);
+                    capsule_core(&ls.shape).unwrap().map(|c| pose * c)
+                })
+                .collect()
+        };
+        let (mut tight, mut pairs) = (0.0f64, 0);
+        for n in 0..20_000 {
+            let q: Vec<f64> = (0..4)
+                .map(|d| {
+                    rng.random_range(arm.chain.lower[d].max(-3.0)..arm.chain.upper[d].min(3.0))
+                })
+                .collect();
+            let size = [0.5, 0.01][n % 2];
+            let mut moved = q.clone();
+            let changed = rng.random_range(1u32..16);
+            for d in set_bits(changed) {
+                moved[d] = (q[d] + rng.random_range(-size..size))
+                    .clamp(arm.chain.lower[d], arm.chain.upper[d]);
+            }
+            let (before, after) = (core_points(&q, &mut poses), core_points(&moved, &mut poses));
+            for (k, ls) in arm.shapes.iter().enumerate() {
+                let bound: f64 = set_bits(changed)
+                    .map(|d| ls.reach[d] * (moved[d] - q[d]).abs())
+                    .sum();
+                for e in 0..2 {
+                    let shift = (after[2 * k + e] - before[2 * k + e]).norm();
+                    assert!(
+                        shift <= bound + 1e-12,
+                        "shape {k}, {q:?} -> {moved:?}: {shift} > {bound}"
+                    );
+                    if bound > 0.0 {
+                        tight = tight.max(shift / bound);
+                        pairs += 1;
+                    }
+                }
+            }
+        }
+        // the bound is not loose everywhere: some motions come near it
+        assert!(
+            pairs > 10_000 && tight > 0.8,
+            "{pairs} pairs, at most {tight} of the bound"
+        );
+        // joints past a shape's link do not move it
+        assert_eq!(arm.shapes[0].reach[1..], [0.0; 3]);
+    }
 }

@@ -180,8 +180,8 @@ mod tests {
         use rand_chacha::ChaCha8Rng;
 
         // Subsets in a scrambled order after the candidate's own test, as a
-        // slide asks them: the seeded memo and the last blocker must not change
-        // a verdict.
+        // slide asks them: the seeded memo, the last blocker and the verdicts
+        // taken from the candidate's overlap must not change a verdict.
         let arm = arm();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         // cubes all round the arm, so that every link blocks some steps
@@ -197,7 +197,12 @@ mod tests {
         let (mut steps, mut asked) = (0, 0);
         for _ in 0..20_000 {
             let xs: Vec<f64> = (0..4).map(|_| rng.random_range(-1.5..1.5)).collect();
-            let cand: Vec<f64> = xs.iter().map(|x| x + rng.random_range(-0.3..0.3)).collect();
+            // large steps and small ones, as a rollout presses on an obstacle
+            let size = [0.3, 0.03][steps as usize % 2];
+            let cand: Vec<f64> = xs
+                .iter()
+                .map(|x| x + rng.random_range(-size..size))
+                .collect();
             if arm.in_collision(&xs, &scene).unwrap() || !checker.blocks(&cand, 0) {
                 continue;
             }
@@ -220,8 +225,9 @@ mod tests {
             }
         }
         assert!(
-            steps > 200 && asked > 1000,
-            "{steps} blocked steps, {asked} blocked subsets"
+            steps > 200 && asked > 1000 && checker.by_overlap > 100,
+            "{steps} blocked steps, {asked} blocked subsets, {} by the overlap",
+            checker.by_overlap
         );
     }
 

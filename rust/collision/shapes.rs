@@ -276,6 +276,28 @@ fn capsule_in_box_frame(
     })
 }
 
+/// How far two placed shapes overlap: the sum of their rounding margins less
+/// the distance between their cores (positive when they touch). Moving
+/// either core by less than that keeps them touching.
+pub(crate) fn overlap(
+    pa: &Isometry3<f64>,
+    a: &ParryShape,
+    pb: &Isometry3<f64>,
+    b: &ParryShape,
+) -> f64 {
+    a.margin() + b.margin() - core_distance(pa, a, pb, b)
+}
+
+/// The end points of a capsule's core segment, in the capsule's frame (None
+/// for other shapes): the core's points farthest from any point are among
+/// them.
+pub(crate) fn capsule_core(shape: &ParryShape) -> Option<[Point3<f64>; 2]> {
+    match shape {
+        ParryShape::Capsule(seg, _) => Some([seg.a, seg.b]),
+        _ => None,
+    }
+}
+
 /// Distance between the cores of two placed shapes (0 when they overlap).
 fn core_distance(pa: &Isometry3<f64>, a: &ParryShape, pb: &Isometry3<f64>, b: &ParryShape) -> f64 {
     match capsule_in_box_frame(pa, a, pb, b) {

@@ -124,7 +124,7 @@ impl SlideSubsets {
 }
 
 /// The indices of the set bits of `mask`, lowest first.
-fn set_bits(mask: u32) -> impl Iterator<Item = usize> {
+pub(crate) fn set_bits(mask: u32) -> impl Iterator<Item = usize> {
     std::iter::successors((mask != 0).then_some(mask), |&m| {
         let rest = m & (m - 1);
         (rest != 0).then_some(rest)

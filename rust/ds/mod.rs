@@ -24,6 +24,7 @@ pub use motion::MotionLimits;
 pub use settle::{MAX_SETTLE_TIME, REST_SPEED};
 pub use trajectory::Trajectory;
 
+pub(crate) use contact::set_bits;
 pub(crate) use trajectory::euclidean;
 
 use contact::{largest_group, SlideSubsets};
