@@ -286,7 +286,7 @@ mod tests {
         .unwrap();
         let at = Isometry3::identity();
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let (mut contacts, mut certified) = (0, 0);
+        let (mut contacts, mut certified, mut apart, mut certified_apart) = (0, 0, 0, 0);
         for _ in 0..40 {
             let mut pose = random_pose(&mut rng, 0.07);
             let mut witness = None;
@@ -300,23 +300,29 @@ mod tests {
                     turn * pose.rotation,
                 );
                 let pos12 = pose.inv_mul(&at);
-                let before = witness.is_some_and(|w: Witness| w.certifies(&pos12));
+                let before = witness.and_then(|w: Witness| w.shows(&pos12, &hull, &cube));
                 let exact = touching(&pose, &hull, &at, &cube);
                 assert_eq!(
                     touching_witnessed(&pose, &hull, &at, &cube, &mut witness),
                     exact
                 );
                 assert!(
-                    !before || exact,
-                    "a witness certified a pair GJK finds apart"
+                    before.is_none_or(|v| v == exact),
+                    "a witness showed {before:?} where GJK finds {exact}"
                 );
                 contacts += usize::from(exact);
-                certified += usize::from(before);
+                certified += usize::from(before == Some(true));
+                apart += usize::from(!exact);
+                certified_apart += usize::from(before == Some(false));
             }
         }
         assert!(
             contacts > 1000 && certified * 2 > contacts,
             "{contacts} contacts, {certified} certified"
+        );
+        assert!(
+            apart > 1000 && certified_apart * 2 > apart,
+            "{apart} apart, {certified_apart} certified"
         );
     }
 }

@@ -1,6 +1,6 @@
 //! Collision shapes as parry sees them, and the exact pair tests.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::details::{
     distance_support_map_support_map, intersection_test_support_map_support_map_with_params,
@@ -344,26 +344,64 @@ pub fn hull_triangles(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, Error> {
 /// than GJK's own tolerances, so that a certified contact is one GJK finds.
 const WITNESS_MARGIN: f64 = 1e-9;
 
-/// Four pairs of points, one on each shape of a pair in its own frame, whose
-/// differences (points of the Minkowski difference) enclosed the origin at
-/// the pair's last GJK contact. While they still do, the shapes still
-/// overlap: a convex combination of the differences is a common point.
+/// How far apart along a kept separating axis a hull pair must be for the
+/// axis to answer without GJK, m: far above GJK's tolerances, so that a
+/// certified miss is one GJK finds.
+const APART_MARGIN: f64 = 1e-6;
+
+/// What a hull pair's last GJK query showed, kept to answer the next query
+/// near it without GJK.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Witness([(Point3<f64>, Point3<f64>); 4]);
+pub(crate) enum Witness {
+    /// Four pairs of points, one on each shape in its own frame, whose
+    /// differences (points of the Minkowski difference) enclosed the origin:
+    /// while they still do, the shapes still overlap (a convex combination
+    /// of the differences is a common point).
+    Contact([(Point3<f64>, Point3<f64>); 4]),
+    /// An axis `u` in shape a's frame along which b lay beyond a: while
+    /// b's lowest point along it is above a's highest, a plane between them
+    /// separates them.
+    Apart(Unit<Vector3<f64>>),
+}
 
 impl Witness {
-    /// Whether the origin lies inside the tetrahedron of the four
-    /// differences at `pos12` (shape b's frame in a's), by [`WITNESS_MARGIN`]
-    /// from every face.
-    pub(crate) fn certifies(&self, pos12: &Isometry3<f64>) -> bool {
-        let p = self.0.map(|(a, b)| a.coords - (pos12 * b).coords);
-        const FACES: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 0, 2, 3], [2, 0, 1, 3], [3, 0, 1, 2]];
-        FACES.iter().all(|&[i, j, k, l]| {
-            let n = (p[k] - p[j]).cross(&(p[l] - p[j]));
-            let side = n.dot(&(p[i] - p[j])); // the face's normal toward the opposite vertex
-            side != 0.0 && -n.dot(&p[j]) * side.signum() > WITNESS_MARGIN * n.norm()
-        })
+    /// Whether this still shows the pair's verdict at `pos12` (shape b's
+    /// frame in a's): a contact's tetrahedron of differences encloses the
+    /// origin by [`WITNESS_MARGIN`] from every face (then they touch), or
+    /// the pair is [`APART_MARGIN`] apart along the axis (then they do not).
+    pub(crate) fn shows(
+        &self,
+        pos12: &Isometry3<f64>,
+        a: &ParryShape,
+        b: &ParryShape,
+    ) -> Option<bool> {
+        match self {
+            Witness::Contact(pairs) => {
+                let p = pairs.map(|(a, b)| a.coords - (pos12 * b).coords);
+                const FACES: [[usize; 4]; 4] =
+                    [[0, 1, 2, 3], [1, 0, 2, 3], [2, 0, 1, 3], [3, 0, 1, 2]];
+                FACES
+                    .iter()
+                    .all(|&[i, j, k, l]| {
+                        let n = (p[k] - p[j]).cross(&(p[l] - p[j]));
+                        let side = n.dot(&(p[i] - p[j])); // the face's normal toward the opposite vertex
+                        side != 0.0 && -n.dot(&p[j]) * side.signum() > WITNESS_MARGIN * n.norm()
+                    })
+                    .then_some(true)
+            }
+            Witness::Apart(u) => (gap(pos12, a, b, u) > APART_MARGIN).then_some(false),
+        }
     }
+}
+
+/// How far b (at `pos12` in a's frame) lies beyond a along the unit axis
+/// `u`: b's lowest point along it less a's highest (negative when their
+/// projections overlap). Projection shortens distances, so a positive gap
+/// is a lower bound of their distance.
+fn gap(pos12: &Isometry3<f64>, a: &ParryShape, b: &ParryShape, u: &Unit<Vector3<f64>>) -> f64 {
+    let top_a = a.support().local_support_point_toward(u).coords.dot(u);
+    let bottom_b = b.support().support_point_toward(pos12, &-*u).coords.dot(u);
+    bottom_b - top_a
 }
 
 /// Whether two placed shapes touch or overlap (exact).
@@ -412,7 +450,7 @@ pub(crate) fn touching(
     }
 }
 
-/// [`touching`], for a pair that keeps a [`Witness`] of its last contact.
+/// [`touching`], for a pair that keeps a [`Witness`] of its last GJK query.
 pub(crate) fn touching_witnessed(
     pa: &Isometry3<f64>,
     a: &ParryShape,
@@ -428,33 +466,39 @@ pub(crate) fn touching_witnessed(
 }
 
 /// GJK's overlap test of a hull's pair (b's frame in a's: `pos12`). A
-/// witness that still encloses the origin answers without GJK; a contact
-/// GJK finds leaves its final tetrahedron as the next witness.
+/// witness that still shows the verdict answers without GJK; a contact GJK
+/// finds leaves its final tetrahedron as the next witness, a miss its
+/// separating axis.
 fn gjk_overlap(
     pos12: &Isometry3<f64>,
     a: &ParryShape,
     b: &ParryShape,
     witness: &mut Option<Witness>,
 ) -> bool {
-    if witness.is_some_and(|w| w.certifies(pos12)) {
-        return true;
+    if let Some(verdict) = witness.and_then(|w| w.shows(pos12, a, b)) {
+        return verdict;
     }
     let mut simplex = VoronoiSimplex::new();
-    let hit = intersection_test_support_map_support_map_with_params(
+    let (hit, axis) = intersection_test_support_map_support_map_with_params(
         pos12,
         a.support(),
         b.support(),
         &mut simplex,
         None,
-    )
-    .0;
-    *witness = (hit && simplex.dimension() == 3).then(|| {
-        let inv = pos12.inverse();
-        Witness([0, 1, 2, 3].map(|i| {
-            let c = simplex.point(i);
-            (c.orig1, inv * c.orig2)
-        }))
-    });
+    );
+    *witness = match (hit, simplex.dimension()) {
+        (true, 3) => {
+            let inv = pos12.inverse();
+            Some(Witness::Contact([0, 1, 2, 3].map(|i| {
+                let c = simplex.point(i);
+                (c.orig1, inv * c.orig2)
+            })))
+        }
+        (true, _) => None,
+        // GJK's separating axis, turned so that b lies beyond a along it
+        (false, _) if gap(pos12, a, b, &axis) > 0.0 => Some(Witness::Apart(axis)),
+        (false, _) => Some(Witness::Apart(-axis)),
+    };
     hit
 }
 
