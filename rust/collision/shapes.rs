@@ -5,7 +5,7 @@ use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::details::{
     distance_support_map_support_map, intersection_test_support_map_support_map_with_params,
 };
-use parry3d_f64::query::gjk::VoronoiSimplex;
+use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::query::{self, PointQuery};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape, SupportMap};
 
@@ -479,13 +479,30 @@ fn gjk_overlap(
         return verdict;
     }
     let mut simplex = VoronoiSimplex::new();
-    let (hit, axis) = intersection_test_support_map_support_map_with_params(
-        pos12,
-        a.support(),
-        b.support(),
-        &mut simplex,
-        None,
-    );
+    // a contact that the witness no longer shows starts GJK from its tetrahedron
+    let warm = match witness {
+        Some(Witness::Contact(pairs)) => {
+            let at = |(a, b): &(Point3<f64>, Point3<f64>)| CSOPoint::new(*a, pos12 * b);
+            simplex.reset(at(&pairs[0]));
+            pairs[1..].iter().all(|p| simplex.add_point(at(p)))
+        }
+        _ => false,
+    };
+    let (hit, axis) = if warm {
+        match gjk::closest_points(pos12, a.support(), b.support(), 0.0, false, &mut simplex) {
+            GJKResult::Intersection => (true, Vector3::x_axis()),
+            GJKResult::Proximity(axis) | GJKResult::NoIntersection(axis) => (false, axis),
+            GJKResult::ClosestPoints(_, _, axis) => (false, axis),
+        }
+    } else {
+        intersection_test_support_map_support_map_with_params(
+            pos12,
+            a.support(),
+            b.support(),
+            &mut simplex,
+            None,
+        )
+    };
     *witness = match (hit, simplex.dimension()) {
         (true, 3) => {
             let inv = pos12.inverse();
