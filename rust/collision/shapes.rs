@@ -500,7 +500,10 @@ fn gjk_overlap(
             a.support(),
             b.support(),
             &mut simplex,
-            None,
+            match witness {
+                Some(Witness::Apart(u)) => Some(*u),
+                _ => None,
+            },
         )
     };
     *witness = match (hit, simplex.dimension()) {
