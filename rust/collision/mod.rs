@@ -5,12 +5,15 @@
 
 mod arm;
 mod hull;
+mod in_scene;
+mod reach;
 mod scene;
 mod segment_box;
 mod shapes;
 mod subset_memo;
 
-pub use arm::{Arm, ArmInScene, ShapeOutline, Touch};
+pub use arm::{Arm, ShapeOutline, Touch};
+pub use in_scene::ArmInScene;
 pub use scene::{Body, Scene};
 pub use shapes::hull_triangles;
 

@@ -1,0 +1,296 @@
+//! The arm in a scene as the rollout's obstruction: forward kinematics into
+//! a fixed buffer, the link tests, and what a blocked step's subsets share
+//! (the subset memo, the last blocker, the candidate's verdicts and overlap,
+//! the hulls' witnesses).
+
+use nalgebra::{Isometry3, Vector3};
+use parry3d_f64::bounding_volume::BoundingVolume;
+
+use super::arm::{may_touch, Arm, LinkShape};
+use super::scene::Scene;
+use super::shapes::{overlap, touching_witnessed, ParryShape, Witness};
+use super::subset_memo::{SubsetMemo, Verdict};
+use crate::ds::{set_bits, Obstruction};
+use crate::error::{invalid, Error};
+
+/// The arm in a scene as the rollout's [`Obstruction`]: forward kinematics
+/// into a fixed buffer, then the link tests.
+pub struct ArmInScene<'a> {
+    arm: &'a Arm,
+    scene: &'a Scene,
+    poses: Vec<Isometry3<f64>>,
+    /// Built on the first blocked `slide` step: `freeze` never needs it, and
+    /// its size grows as 2^joints.
+    memo: Option<SubsetMemo>,
+    /// Self pairs that already touch at the rollout's start, left untested.
+    excluded: Vec<bool>,
+    /// The link shape that blocked the last subset `slide` tried.
+    blocker: usize,
+    /// The configuration of the last [`Obstruction::blocks`], its joints'
+    /// motions and each shape's verdict there (unknown where the test did
+    /// not get to it).
+    full_q: Vec<f64>,
+    full_motions: Vec<Isometry3<f64>>,
+    full: Vec<Verdict>,
+    /// Per link shape and obstacle, the witness of their last contact.
+    witnesses: Vec<Option<Witness>>,
+    /// In a blocked step: per link shape, how far it overlaps an obstacle
+    /// at the candidate (0 where it is free or not measured), and per joint
+    /// the size of its step.
+    overlap: Vec<f64>,
+    step: Vec<f64>,
+    /// How many subset verdicts the overlap decided (for the tests).
+    #[cfg(test)]
+    pub(crate) by_overlap: usize,
+}
+
+impl ArmInScene<'_> {
+    /// The hand point at `q` (the buffer is reused).
+    pub fn hand(&mut self, q: &[f64]) -> Vector3<f64> {
+        self.full_q.clear(); // the buffer no longer holds the last test's poses
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm
+            .chain
+            .hand_pose_from(&self.poses)
+            .translation
+            .vector
+    }
+
+    pub fn scene(&self) -> &Scene {
+        self.scene
+    }
+
+    /// The arm's clearance at `q`: its smallest distance to an obstacle
+    /// (0 in contact, infinity without obstacles); the buffer is reused.
+    pub fn clearance(&mut self, q: &[f64]) -> f64 {
+        self.full_q.clear();
+        self.arm.chain.link_poses_into(q, &mut self.poses);
+        self.arm.distance_at(&self.poses, self.scene)
+    }
+}
+
+impl Obstruction for ArmInScene<'_> {
+    fn blocks(&mut self, q: &[f64], first_moved: usize) -> bool {
+        let obstacles = !self.scene.obstacles.is_empty();
+        if !obstacles && !self.arm.self_collision() {
+            return false;
+        }
+        self.arm
+            .chain
+            .link_poses_and_motions_into(q, &mut self.poses, &mut self.full_motions);
+        // each shape's verdict kept: a slide that follows starts from them
+        self.full_q.clear();
+        self.full_q.extend_from_slice(q);
+        self.full.iter_mut().for_each(|v| *v = Verdict::Unknown);
+        let (arm, scene) = (self.arm, self.scene);
+        let n = scene.obstacles.len();
+        let blocked_by_obstacle = obstacles
+            && arm.shapes.iter().enumerate().any(|(i, ls)| {
+                if ls.last_q_index < first_moved {
+                    return false;
+                }
+                let witnesses = &mut self.witnesses[i * n..(i + 1) * n];
+                let pose = ls.placed(&self.poses[ls.link]);
+                let blocked = shape_collides_witnessed(arm, ls, &pose, scene, witnesses);
+                self.full[i] = if blocked {
+                    Verdict::Blocked
+                } else {
+                    Verdict::Free
+                };
+                blocked
+            });
+        blocked_by_obstacle
+            || self
+                .arm
+                .self_touches(&self.poses, first_moved, &self.excluded)
+    }
+
+    fn check_start(&mut self, q: &[f64]) -> Result<(), Error> {
+        if self.arm.self_collision() {
+            // Pairs that touch at the start (a gripper's fingers, say) are
+            // left untested for this rollout.
+            self.arm.chain.link_poses_into(q, &mut self.poses);
+            for k in 0..self.excluded.len() {
+                self.excluded[k] = self.arm.pair_touches(&self.poses, k);
+            }
+        }
+        if !self.blocks(q, 0) {
+            return Ok(());
+        }
+        let pairs: Vec<String> = self
+            .arm
+            .touches(q, self.scene)?
+            .into_iter()
+            .map(|t| format!("{:?} touches {:?}", t.link, t.obstacle))
+            .collect();
+        Err(invalid(format!(
+            "the start configuration is in collision: {}",
+            pairs.join(", ")
+        )))
+    }
+
+    fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
+        let arm = self.arm;
+        let memo = self.memo.get_or_insert_with(|| {
+            SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
+        });
+        let known = self.full_q == cand;
+        memo.begin(
+            &arm.chain,
+            xs,
+            cand,
+            known.then_some(&self.full_motions[..]),
+        );
+        if known {
+            // the step's candidate is the subset of every joint: its poses and verdicts are known
+            let last_q = arm.shapes.iter().map(|s| s.last_q_index);
+            memo.seed_full(&arm.chain, &self.poses, &self.full, last_q);
+        }
+        for (s, (c, x)) in self.step.iter_mut().zip(cand.iter().zip(xs)) {
+            *s = (c - x).abs();
+        }
+        // how deep each blocked capsule presses into an obstacle at the candidate
+        for (i, ls) in arm.shapes.iter().enumerate() {
+            self.overlap[i] = 0.0;
+            if !known || self.full[i] != Verdict::Blocked || ls.reach.is_empty() {
+                continue;
+            }
+            let pose = ls.placed(&self.poses[ls.link]);
+            let aabb = ls.shape.aabb(&pose);
+            for ob in self
+                .scene
+                .obstacles
+                .iter()
+                .filter(|ob| aabb.intersects(&ob.aabb))
+            {
+                let depth = overlap(&pose, &ls.shape, &ob.pose, &ob.shape);
+                self.overlap[i] = self.overlap[i].max(depth);
+            }
+        }
+    }
+
+    fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
+        if self.arm.self_collision() {
+            return self.blocks(trial, first_moved); // the memo shares obstacle verdicts only
+        }
+        if self.scene.obstacles.is_empty() {
+            return false;
+        }
+        let (arm, scene) = (self.arm, self.scene);
+        let Some(memo) = self.memo.as_mut() else {
+            return self.blocks(trial, first_moved);
+        };
+        let chain = &arm.chain;
+        let n = scene.obstacles.len();
+        let all_witnesses = &mut self.witnesses;
+        let (overlap, step) = (&self.overlap, &self.step);
+        #[cfg(test)]
+        let by_overlap = &mut self.by_overlap;
+        let mut verdict = |i: usize| {
+            let ls = &arm.shapes[i];
+            if ls.last_q_index < first_moved {
+                return Verdict::Free; // unmoved since the last free configuration
+            }
+            let key = SubsetMemo::pattern(mask, Some(ls.last_q_index));
+            let known = memo.verdict(i, key);
+            if known != Verdict::Unknown {
+                return known;
+            }
+            if overlap[i] > 0.0 {
+                // The joints this subset leaves behind move the shape from
+                // the candidate by at most this: less than its overlap
+                // there, it still overlaps.
+                let behind = !mask & ((2u32 << ls.last_q_index) - 1);
+                let moved: f64 = set_bits(behind).map(|d| ls.reach[d] * step[d]).sum();
+                if moved + CONTACT_MARGIN < overlap[i] {
+                    #[cfg(test)]
+                    {
+                        *by_overlap += 1;
+                    }
+                    memo.set_verdict(i, key, Verdict::Blocked);
+                    return Verdict::Blocked;
+                }
+            }
+            let pose = ls.placed(&memo.pose(chain, ls.link, mask));
+            let witnesses = &mut all_witnesses[i * n..(i + 1) * n];
+            let v = if shape_collides_witnessed(arm, ls, &pose, scene, witnesses) {
+                Verdict::Blocked
+            } else {
+                Verdict::Free
+            };
+            memo.set_verdict(i, key, v);
+            v
+        };
+        // A subset is blocked when any shape is, whichever is asked first:
+        // the shape that blocked the last subset usually blocks this one too,
+        // and asking it first spares the others' verdicts.
+        if self.blocker < arm.shapes.len() && verdict(self.blocker) == Verdict::Blocked {
+            return true;
+        }
+        for i in 0..arm.shapes.len() {
+            if i != self.blocker && verdict(i) == Verdict::Blocked {
+                self.blocker = i;
+                return true;
+            }
+        }
+        false
+    }
+}
+
+impl Arm {
+    /// A reusable collision checker of this arm in `scene`, with its own pose buffer.
+    pub fn checker<'a>(&'a self, scene: &'a Scene) -> ArmInScene<'a> {
+        ArmInScene {
+            arm: self,
+            scene,
+            poses: vec![Isometry3::identity(); self.chain.links.len()],
+            memo: None,
+            excluded: vec![false; self.self_pairs.len()],
+            blocker: usize::MAX,
+            full_q: Vec::with_capacity(self.dof()),
+            full_motions: vec![Isometry3::identity(); self.dof()],
+            full: vec![Verdict::Unknown; self.shapes.len()],
+            witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
+            overlap: vec![0.0; self.shapes.len()],
+            step: vec![0.0; self.dof()],
+            #[cfg(test)]
+            by_overlap: 0,
+        }
+    }
+}
+
+/// How much deeper than the joints left behind can move it a shape must
+/// overlap an obstacle at the candidate for a subset's verdict to be taken
+/// as blocked without its test (metres): far above the rounding of either.
+const CONTACT_MARGIN: f64 = 1e-9;
+
+/// [`Arm::shape_collides`], where a hull keeps a [`Witness`] of its last
+/// contact with each obstacle in `witnesses`.
+fn shape_collides_witnessed(
+    arm: &Arm,
+    ls: &LinkShape,
+    pose: &Isometry3<f64>,
+    scene: &Scene,
+    witnesses: &mut [Option<Witness>],
+) -> bool {
+    if !matches!(ls.shape, ParryShape::Hull(_)) {
+        return arm.shape_collides(ls, pose, scene);
+    }
+    hull_collides(ls, pose, scene, witnesses)
+}
+
+/// [`Arm::shape_collides`] for a hull shape with its witnesses (kept out of
+/// line: the capsules' loop stays as small as it was).
+#[inline(never)]
+fn hull_collides(
+    ls: &LinkShape,
+    pose: &Isometry3<f64>,
+    scene: &Scene,
+    witnesses: &mut [Option<Witness>],
+) -> bool {
+    let mut aabb = None;
+    scene.obstacles.iter().zip(witnesses).any(|(ob, w)| {
+        may_touch(ls, pose, ob, &mut aabb)
+            && touching_witnessed(pose, &ls.shape, &ob.pose, &ob.shape, w)
+    })
+}
