@@ -1,6 +1,6 @@
 //! Collision shapes as parry sees them, and the exact pair tests.
 
-use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use nalgebra::{Isometry3, Point2, Point3, Unit, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::details::{
     distance_support_map_support_map, intersection_test_support_map_support_map_with_params,
@@ -191,6 +191,7 @@ impl ParryShape {
 /// negates every product exactly), up to the sign of an exact zero.
 #[inline(always)]
 fn ends(pose: &Isometry3<f64>, seg: &Segment) -> (Point3<f64>, Point3<f64>) {
+    debug_assert!(seg.a == Point3::new(0.0, 0.0, -seg.b.z) && seg.b.xy() == Point2::origin());
     let h = seg.b.z;
     let (q, w) = (
         pose.rotation.as_ref().vector(),
