@@ -149,7 +149,10 @@ impl Obstruction for ArmInScene<'_> {
         for (s, (c, x)) in self.step.iter_mut().zip(cand.iter().zip(xs)) {
             *s = (c - x).abs();
         }
-        // how deep each blocked capsule presses into an obstacle at the candidate
+        // How deep each blocked capsule presses into a box at the candidate.
+        // Only boxes: their distance is in closed form, exact to rounding,
+        // where parry's GJK distance to a sphere or cylinder stops at a
+        // relative tolerance that the 1 nm margin would not cover.
         for (i, ls) in arm.shapes.iter().enumerate() {
             self.overlap[i] = 0.0;
             if !known || self.full[i] != Verdict::Blocked || ls.reach.is_empty() {
@@ -157,11 +160,10 @@ impl Obstruction for ArmInScene<'_> {
             }
             let pose = ls.placed(&self.poses[ls.link]);
             let aabb = ls.shape.aabb(&pose);
-            for ob in self
-                .scene
-                .obstacles
-                .iter()
-                .filter(|ob| aabb.intersects(&ob.aabb))
+            for ob in
+                self.scene.obstacles.iter().filter(|ob| {
+                    matches!(ob.shape, ParryShape::Cuboid(_)) && aabb.intersects(&ob.aabb)
+                })
             {
                 let depth = overlap(&pose, &ls.shape, &ob.pose, &ob.shape);
                 self.overlap[i] = self.overlap[i].max(depth);
