@@ -7,8 +7,9 @@ use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 
 use super::arm::{may_touch, Arm, LinkShape};
+use super::linear::LinearContact;
 use super::scene::Scene;
-use super::shapes::{overlap, touching_witnessed, ParryShape, Witness};
+use super::shapes::{capsule_box_contact, capsule_core, touching_witnessed, ParryShape, Witness};
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::{set_bits, Obstruction};
 use crate::error::{invalid, Error};
@@ -36,12 +37,22 @@ pub struct ArmInScene<'a> {
     witnesses: Vec<Option<Witness>>,
     /// In a blocked step: per link shape, how far it overlaps an obstacle
     /// at the candidate (0 where it is free or not measured), and per joint
-    /// the size of its step.
+    /// its step `cand - xs`.
     overlap: Vec<f64>,
     step: Vec<f64>,
-    /// How many subset verdicts the overlap decided (for the tests).
+    /// Per link shape: its contact at the candidate with the box it
+    /// overlaps most, carried to the subsets to first order (where
+    /// `carried`).
+    contact: Vec<LinearContact>,
+    carried: Vec<bool>,
+    /// Whether each shape's contact may be carried: its joints all turn.
+    carries: Vec<bool>,
+    /// How many subset verdicts the overlap, and the carried contact,
+    /// decided (for the tests).
     #[cfg(test)]
     pub(crate) by_overlap: usize,
+    #[cfg(test)]
+    pub(crate) by_contact: usize,
 }
 
 impl ArmInScene<'_> {
@@ -147,26 +158,40 @@ impl Obstruction for ArmInScene<'_> {
             memo.seed_full(&arm.chain, &self.poses, &self.full, last_q);
         }
         for (s, (c, x)) in self.step.iter_mut().zip(cand.iter().zip(xs)) {
-            *s = (c - x).abs();
+            *s = c - x;
         }
-        // How deep each blocked capsule presses into a box at the candidate.
-        // Only boxes: their distance is in closed form, exact to rounding,
-        // where parry's GJK distance to a sphere or cylinder stops at a
-        // relative tolerance that the 1 nm margin would not cover.
+        // How deep each blocked capsule presses into a box at the candidate,
+        // and its contact with the deepest one. Only boxes: their distance is
+        // in closed form, exact to rounding, where parry's GJK distance to a
+        // sphere or cylinder stops at a relative tolerance that the 1 nm
+        // margin would not cover.
         for (i, ls) in arm.shapes.iter().enumerate() {
             self.overlap[i] = 0.0;
+            self.carried[i] = false;
             if !known || self.full[i] != Verdict::Blocked || ls.reach.is_empty() {
                 continue;
             }
             let pose = ls.placed(&self.poses[ls.link]);
             let aabb = ls.shape.aabb(&pose);
-            for ob in
-                self.scene.obstacles.iter().filter(|ob| {
-                    matches!(ob.shape, ParryShape::Cuboid(_)) && aabb.intersects(&ob.aabb)
-                })
+            let mut deepest = None;
+            for ob in &self.scene.obstacles {
+                if !aabb.intersects(&ob.aabb) {
+                    continue;
+                }
+                if let Some(c) = capsule_box_contact(&pose, &ls.shape, &ob.pose, &ob.shape) {
+                    if c.depth > self.overlap[i] {
+                        self.overlap[i] = c.depth;
+                        deepest = Some((ob, c));
+                    }
+                }
+            }
+            if let (true, Some((ob, c)), Some([a, b])) =
+                (self.carries[i], deepest, capsule_core(&ls.shape))
             {
-                let depth = overlap(&pose, &ls.shape, &ob.pose, &ob.shape);
-                self.overlap[i] = self.overlap[i].max(depth);
+                let poses = &self.poses;
+                let at = (&pose, a, b);
+                self.contact[i].take(&arm.chain, ls.link, |l| poses[l], at, &ob.pose, &c);
+                self.carried[i] = true;
             }
         }
     }
@@ -186,8 +211,11 @@ impl Obstruction for ArmInScene<'_> {
         let n = scene.obstacles.len();
         let all_witnesses = &mut self.witnesses;
         let (overlap, step) = (&self.overlap, &self.step);
+        let (contact, carried) = (&self.contact, &self.carried);
         #[cfg(test)]
         let by_overlap = &mut self.by_overlap;
+        #[cfg(test)]
+        let by_contact = &mut self.by_contact;
         let mut verdict = |i: usize| {
             let ls = &arm.shapes[i];
             if ls.last_q_index < first_moved {
@@ -203,11 +231,22 @@ impl Obstruction for ArmInScene<'_> {
                 // the candidate by at most this: less than its overlap
                 // there, it still overlaps.
                 let behind = !mask & ((2u32 << ls.last_q_index) - 1);
-                let moved: f64 = set_bits(behind).map(|d| ls.reach[d] * step[d]).sum();
+                let moved: f64 = set_bits(behind).map(|d| ls.reach[d] * step[d].abs()).sum();
                 if moved + CONTACT_MARGIN < overlap[i] {
                     #[cfg(test)]
                     {
                         *by_overlap += 1;
+                    }
+                    memo.set_verdict(i, key, Verdict::Blocked);
+                    return Verdict::Blocked;
+                }
+                // Or, to first order, its contact point stays within the radius.
+                if carried[i]
+                    && contact[i].still_touches(behind, -1.0, step, &ls.reach, CONTACT_MARGIN)
+                {
+                    #[cfg(test)]
+                    {
+                        *by_contact += 1;
                     }
                     memo.set_verdict(i, key, Verdict::Blocked);
                     return Verdict::Blocked;
@@ -255,8 +294,21 @@ impl Arm {
             witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
             overlap: vec![0.0; self.shapes.len()],
             step: vec![0.0; self.dof()],
+            contact: self
+                .shapes
+                .iter()
+                .map(|s| LinearContact::new(s.last_q_index))
+                .collect(),
+            carried: vec![false; self.shapes.len()],
+            carries: self
+                .shapes
+                .iter()
+                .map(|s| !s.reach.is_empty() && LinearContact::carried_on(&self.chain, s.link))
+                .collect(),
             #[cfg(test)]
             by_overlap: 0,
+            #[cfg(test)]
+            by_contact: 0,
         }
     }
 }

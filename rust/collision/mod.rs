@@ -6,6 +6,7 @@
 mod arm;
 mod hull;
 mod in_scene;
+mod linear;
 mod reach;
 mod scene;
 mod segment_box;
@@ -184,7 +185,8 @@ mod tests {
 
         // Subsets in a scrambled order after the candidate's own test, as a
         // slide asks them: the seeded memo, the last blocker and the verdicts
-        // taken from the candidate's overlap must not change a verdict.
+        // taken from the candidate's overlap or its carried contact must not
+        // change a verdict.
         let arm = arm();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         // cubes all round the arm, so that every link blocks some steps
@@ -228,9 +230,10 @@ mod tests {
             }
         }
         assert!(
-            steps > 200 && asked > 1000 && checker.by_overlap > 100,
-            "{steps} blocked steps, {asked} blocked subsets, {} by the overlap",
-            checker.by_overlap
+            steps > 200 && asked > 1000 && checker.by_overlap > 100 && checker.by_contact > 100,
+            "{steps} blocked steps, {asked} blocked subsets, {} by the overlap, {} by the contact",
+            checker.by_overlap,
+            checker.by_contact
         );
     }
 

@@ -14,6 +14,17 @@ use nalgebra::{Point3, Vector3};
 /// replaces GJK for the pair that dominates the arm's queries: a link capsule
 /// against a box.
 pub(crate) fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vector3<f64>) -> f64 {
+    segment_box_closest(a, b, h).0
+}
+
+/// [`segment_box_sq_distance`] with the parameter `t` of a nearest point
+/// `a + t (b - a)` (the first one found where the segment enters the box).
+#[inline(always)]
+pub(crate) fn segment_box_closest(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    h: &Vector3<f64>,
+) -> (f64, f64) {
     let d = b - a;
     let mut cuts = [0.0f64; 8];
     let mut n = 0;
@@ -42,7 +53,8 @@ pub(crate) fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vect
             })
             .sum()
     };
-    let mut best = sq_at(0.0).min(sq_at(1.0));
+    let (at0, at1) = (sq_at(0.0), sq_at(1.0));
+    let mut best = if at1 < at0 { (at1, 1.0) } else { (at0, 0.0) };
     for w in cuts[..n].windows(2) {
         let (t0, t1) = (w[0], w[1]);
         if t1 <= t0 {
@@ -65,7 +77,10 @@ pub(crate) fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vect
         }
         if qa > 0.0 {
             let t = (-qb / qa).clamp(t0, t1);
-            best = best.min(sq_at(t));
+            let sq = sq_at(t);
+            if sq < best.0 {
+                best = (sq, t);
+            }
         }
     }
     best

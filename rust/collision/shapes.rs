@@ -10,7 +10,7 @@ use parry3d_f64::query::{self, PointQuery};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape, SupportMap};
 
 use super::hull::MeshHull;
-use super::segment_box::segment_box_sq_distance;
+use super::segment_box::{segment_box_closest, segment_box_sq_distance};
 use crate::error::{invalid, Error};
 use crate::kinematics::{Primitive, MIN_SIZE};
 
@@ -277,16 +277,41 @@ fn capsule_in_box_frame(
     })
 }
 
-/// How far two placed shapes overlap: the sum of their rounding margins less
-/// the distance between their cores (positive when they touch). Moving
-/// either core by less than that keeps them touching.
-pub(crate) fn overlap(
+/// A capsule's core point nearest a box ([`capsule_box_contact`]).
+pub(crate) struct BoxContact {
+    /// The point, in the box's frame, and its parameter `t` on the core
+    /// (`a + t (b - a)`, from [`ParryShape::Capsule`]'s `a` to `b`).
+    pub(crate) point: Point3<f64>,
+    pub(crate) t: f64,
+    /// How far the capsule overlaps the box: its radius less the point's
+    /// distance to the box (positive when they touch). Moving the core by
+    /// less than that keeps them touching.
+    pub(crate) depth: f64,
+    /// The capsule's radius and the box's half extents.
+    pub(crate) radius: f64,
+    pub(crate) half: Vector3<f64>,
+}
+
+/// The core point of capsule `a` nearest box `b`, with their overlap
+/// (None unless the pair is a capsule and a box, in this order).
+pub(crate) fn capsule_box_contact(
     pa: &Isometry3<f64>,
     a: &ParryShape,
     pb: &Isometry3<f64>,
     b: &ParryShape,
-) -> f64 {
-    a.margin() + b.margin() - core_distance(pa, a, pb, b)
+) -> Option<BoxContact> {
+    if !matches!(a, ParryShape::Capsule(..)) {
+        return None;
+    }
+    let c = capsule_in_box_frame(pa, a, pb, b)?;
+    let (sq, t) = segment_box_closest(&c.a, &c.b, &c.half);
+    Some(BoxContact {
+        point: c.a + (c.b - c.a) * t,
+        t,
+        depth: a.margin() + b.margin() - sq.sqrt(),
+        radius: c.radius,
+        half: c.half,
+    })
 }
 
 /// The end points of a capsule's core segment, in the capsule's frame (None
