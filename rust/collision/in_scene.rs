@@ -95,21 +95,28 @@ impl Obstruction for ArmInScene<'_> {
         self.full.iter_mut().for_each(|v| *v = Verdict::Unknown);
         let (arm, scene) = (self.arm, self.scene);
         let n = scene.obstacles.len();
+        let (witnesses, full, poses) = (&mut self.witnesses, &mut self.full, &self.poses);
+        let mut test = |i: usize| {
+            let ls = &arm.shapes[i];
+            if ls.last_q_index < first_moved {
+                return false;
+            }
+            let pose = ls.placed(&poses[ls.link]);
+            let blocked =
+                shape_collides_witnessed(arm, ls, &pose, scene, &mut witnesses[i * n..(i + 1) * n]);
+            full[i] = if blocked {
+                Verdict::Blocked
+            } else {
+                Verdict::Free
+            };
+            blocked
+        };
+        // the shape that blocked the last slide first: pressing on an
+        // obstacle, it usually blocks this step too, and the others need no test
+        let blocker = self.blocker;
         let blocked_by_obstacle = obstacles
-            && arm.shapes.iter().enumerate().any(|(i, ls)| {
-                if ls.last_q_index < first_moved {
-                    return false;
-                }
-                let witnesses = &mut self.witnesses[i * n..(i + 1) * n];
-                let pose = ls.placed(&self.poses[ls.link]);
-                let blocked = shape_collides_witnessed(arm, ls, &pose, scene, witnesses);
-                self.full[i] = if blocked {
-                    Verdict::Blocked
-                } else {
-                    Verdict::Free
-                };
-                blocked
-            });
+            && ((blocker < arm.shapes.len() && test(blocker))
+                || (0..arm.shapes.len()).any(|i| i != blocker && test(i)));
         blocked_by_obstacle
             || self
                 .arm
