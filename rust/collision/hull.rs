@@ -273,9 +273,9 @@ mod tests {
         use crate::collision::shapes::{touching, touching_witnessed, ParryShape, Witness};
         use crate::kinematics::Primitive;
         // A link-like hull pressed into a box and slid along it in small
-        // steps, as a slide's subsets and steps move it: the witness kept
-        // from the last contact must give GJK's verdict every time, and spare
-        // GJK for most of the contacts.
+        // steps, as a slide's subsets and steps move it: the witnesses kept
+        // from the last contact and the last miss must give GJK's verdict
+        // every time, and spare GJK for most of the contacts and misses.
         let hull = ParryShape::new(&Primitive::ConvexHull {
             points: lumpy(2000, 5),
         })
@@ -289,7 +289,7 @@ mod tests {
         let (mut contacts, mut certified, mut apart, mut certified_apart) = (0, 0, 0, 0);
         for _ in 0..40 {
             let mut pose = random_pose(&mut rng, 0.07);
-            let mut witness = None;
+            let mut witness = Witness::default();
             for _ in 0..200 {
                 let step = Vector3::from_fn(|_, _| rng.random_range(-0.002..0.002));
                 let turn = UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| {
@@ -300,7 +300,7 @@ mod tests {
                     turn * pose.rotation,
                 );
                 let pos12 = pose.inv_mul(&at);
-                let before = witness.and_then(|w: Witness| w.shows(&pos12, &hull, &cube));
+                let before = witness.shows(&pos12, &hull, &cube);
                 let exact = touching(&pose, &hull, &at, &cube);
                 assert_eq!(
                     touching_witnessed(&pose, &hull, &at, &cube, &mut witness),

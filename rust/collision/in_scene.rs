@@ -33,8 +33,8 @@ pub struct ArmInScene<'a> {
     full_q: Vec<f64>,
     full_motions: Vec<Isometry3<f64>>,
     full: Vec<Verdict>,
-    /// Per link shape and obstacle, the witness of their last contact.
-    witnesses: Vec<Option<Witness>>,
+    /// Per link shape and obstacle, what their last GJK queries found.
+    witnesses: Vec<Witness>,
     /// In a blocked step: per link shape, how far it overlaps an obstacle
     /// at the candidate (0 where it is free or not measured), and per joint
     /// its step `cand - xs`.
@@ -298,7 +298,7 @@ impl Arm {
             full_q: Vec::with_capacity(self.dof()),
             full_motions: vec![Isometry3::identity(); self.dof()],
             full: vec![Verdict::Unknown; self.shapes.len()],
-            witnesses: vec![None; self.shapes.len() * scene.obstacles.len()],
+            witnesses: vec![Witness::default(); self.shapes.len() * scene.obstacles.len()],
             overlap: vec![0.0; self.shapes.len()],
             step: vec![0.0; self.dof()],
             contact: self
@@ -332,7 +332,7 @@ fn shape_collides_witnessed(
     ls: &LinkShape,
     pose: &Isometry3<f64>,
     scene: &Scene,
-    witnesses: &mut [Option<Witness>],
+    witnesses: &mut [Witness],
 ) -> bool {
     if !matches!(ls.shape, ParryShape::Hull(_)) {
         return arm.shape_collides(ls, pose, scene);
@@ -347,7 +347,7 @@ fn hull_collides(
     ls: &LinkShape,
     pose: &Isometry3<f64>,
     scene: &Scene,
-    witnesses: &mut [Option<Witness>],
+    witnesses: &mut [Witness],
 ) -> bool {
     let mut aabb = None;
     scene.obstacles.iter().zip(witnesses).any(|(ob, w)| {

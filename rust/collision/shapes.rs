@@ -375,24 +375,28 @@ const WITNESS_MARGIN: f64 = 1e-9;
 /// certified miss is one GJK finds.
 const APART_MARGIN: f64 = 1e-6;
 
-/// What a hull pair's last GJK query showed, kept to answer the next query
-/// near it without GJK.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Witness {
+/// What a hull pair's last GJK queries found, kept as certificates of
+/// both verdicts (a slide asks one pair at subsets on both sides of
+/// contact, so each kind stays for the next query of its side).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Witness {
     /// Four pairs of points, one on each shape in its own frame, whose
-    /// differences (points of the Minkowski difference) enclosed the origin:
-    /// while they still do, the shapes still overlap (a convex combination
-    /// of the differences is a common point).
-    Contact([(Point3<f64>, Point3<f64>); 4]),
-    /// An axis `u` in shape a's frame along which b lay beyond a: while
-    /// b's lowest point along it is above a's highest, a plane between them
-    /// separates them.
-    Apart(Unit<Vector3<f64>>),
+    /// differences (points of the Minkowski difference) enclosed the origin
+    /// at the last contact: while they still do, the shapes still overlap
+    /// (a convex combination of the differences is a common point).
+    contact: Option<[(Point3<f64>, Point3<f64>); 4]>,
+    /// The last miss's axis `u` in shape a's frame, along which b lay
+    /// beyond a: while b's lowest point along it is above a's highest, a
+    /// plane between them separates them.
+    apart: Option<Unit<Vector3<f64>>>,
+    /// Whether the last GJK query was a contact (it starts the next from
+    /// its tetrahedron, a miss from its axis).
+    last_hit: bool,
 }
 
 impl Witness {
     /// Whether this still shows the pair's verdict at `pos12` (shape b's
-    /// frame in a's): a contact's tetrahedron of differences encloses the
+    /// frame in a's): the contact's tetrahedron of differences encloses the
     /// origin by [`WITNESS_MARGIN`] from every face (then they touch), or
     /// the pair is [`APART_MARGIN`] apart along the axis (then they do not).
     pub(crate) fn shows(
@@ -401,21 +405,21 @@ impl Witness {
         a: &ParryShape,
         b: &ParryShape,
     ) -> Option<bool> {
-        match self {
-            Witness::Contact(pairs) => {
-                let p = pairs.map(|(a, b)| a.coords - (pos12 * b).coords);
-                const FACES: [[usize; 4]; 4] =
-                    [[0, 1, 2, 3], [1, 0, 2, 3], [2, 0, 1, 3], [3, 0, 1, 2]];
-                FACES
-                    .iter()
-                    .all(|&[i, j, k, l]| {
-                        let n = (p[k] - p[j]).cross(&(p[l] - p[j]));
-                        let side = n.dot(&(p[i] - p[j])); // the face's normal toward the opposite vertex
-                        side != 0.0 && -n.dot(&p[j]) * side.signum() > WITNESS_MARGIN * n.norm()
-                    })
-                    .then_some(true)
+        if let Some(pairs) = &self.contact {
+            let p = pairs.map(|(a, b)| a.coords - (pos12 * b).coords);
+            const FACES: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 0, 2, 3], [2, 0, 1, 3], [3, 0, 1, 2]];
+            let encloses = FACES.iter().all(|&[i, j, k, l]| {
+                let n = (p[k] - p[j]).cross(&(p[l] - p[j]));
+                let side = n.dot(&(p[i] - p[j])); // the face's normal toward the opposite vertex
+                side != 0.0 && -n.dot(&p[j]) * side.signum() > WITNESS_MARGIN * n.norm()
+            });
+            if encloses {
+                return Some(true);
             }
-            Witness::Apart(u) => (gap(pos12, a, b, u) > APART_MARGIN).then_some(false),
+        }
+        match &self.apart {
+            Some(u) if gap(pos12, a, b, u) > APART_MARGIN => Some(false),
+            _ => None,
         }
     }
 }
@@ -466,7 +470,7 @@ pub(crate) fn touching(
         return if margin > 0.0 {
             distance_support_map_support_map(&pos12, a.support(), b.support()) <= margin
         } else {
-            gjk_overlap(&pos12, a, b, &mut None)
+            gjk_overlap(&pos12, a, b, &mut Witness::default())
         };
     }
     if margin > 0.0 {
@@ -482,7 +486,7 @@ pub(crate) fn touching_witnessed(
     a: &ParryShape,
     pb: &Isometry3<f64>,
     b: &ParryShape,
-    witness: &mut Option<Witness>,
+    witness: &mut Witness,
 ) -> bool {
     if ParryShape::pair_climbs(a, b) && a.margin() + b.margin() == 0.0 {
         gjk_overlap(&pa.inv_mul(pb), a, b, witness)
@@ -499,15 +503,15 @@ fn gjk_overlap(
     pos12: &Isometry3<f64>,
     a: &ParryShape,
     b: &ParryShape,
-    witness: &mut Option<Witness>,
+    witness: &mut Witness,
 ) -> bool {
-    if let Some(verdict) = witness.and_then(|w| w.shows(pos12, a, b)) {
+    if let Some(verdict) = witness.shows(pos12, a, b) {
         return verdict;
     }
     let mut simplex = VoronoiSimplex::new();
-    // a contact that the witness no longer shows starts GJK from its tetrahedron
-    let warm = match witness {
-        Some(Witness::Contact(pairs)) => {
+    // after a contact, GJK starts from its tetrahedron; after a miss, along its axis
+    let warm = match (witness.last_hit, &witness.contact) {
+        (true, Some(pairs)) => {
             let at = |(a, b): &(Point3<f64>, Point3<f64>)| CSOPoint::new(*a, pos12 * b);
             simplex.reset(at(&pairs[0]));
             pairs[1..].iter().all(|p| simplex.add_point(at(p)))
@@ -526,25 +530,23 @@ fn gjk_overlap(
             a.support(),
             b.support(),
             &mut simplex,
-            match witness {
-                Some(Witness::Apart(u)) => Some(*u),
-                _ => None,
-            },
+            witness.apart.filter(|_| !witness.last_hit),
         )
     };
-    *witness = match (hit, simplex.dimension()) {
+    witness.last_hit = hit;
+    match (hit, simplex.dimension()) {
         (true, 3) => {
             let inv = pos12.inverse();
-            Some(Witness::Contact([0, 1, 2, 3].map(|i| {
+            witness.contact = Some([0, 1, 2, 3].map(|i| {
                 let c = simplex.point(i);
                 (c.orig1, inv * c.orig2)
-            })))
+            }));
         }
-        (true, _) => None,
+        (true, _) => witness.contact = None,
         // GJK's separating axis, turned so that b lies beyond a along it
-        (false, _) if gap(pos12, a, b, &axis) > 0.0 => Some(Witness::Apart(axis)),
-        (false, _) => Some(Witness::Apart(-axis)),
-    };
+        (false, _) if gap(pos12, a, b, &axis) > 0.0 => witness.apart = Some(axis),
+        (false, _) => witness.apart = Some(-axis),
+    }
     hit
 }
 
