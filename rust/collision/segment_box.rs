@@ -18,7 +18,8 @@ pub(crate) fn segment_box_sq_distance(a: &Point3<f64>, b: &Point3<f64>, h: &Vect
 }
 
 /// [`segment_box_sq_distance`] with the parameter `t` of a nearest point
-/// `a + t (b - a)` (the first one found where the segment enters the box).
+/// `a + t (b - a)` (where several are nearest, as when the segment runs
+/// inside the box, the first found: an end, then the pieces in order).
 #[inline(always)]
 pub(crate) fn segment_box_closest(
     a: &Point3<f64>,
