@@ -34,6 +34,9 @@ pub(crate) struct SubsetMemo {
     /// The blocked step the entries are of: a new step forgets them all by
     /// moving on, without writing them.
     stamp: u32,
+    /// Per link, the bits of the joints up to its last ([`Self::pattern`]'s
+    /// mask, read once per link rather than from the chain's links).
+    link_bits: Vec<usize>,
 }
 
 impl SubsetMemo {
@@ -53,6 +56,11 @@ impl SubsetMemo {
                 .map(|d| vec![(0, Verdict::Unknown); patterns(Some(d))])
                 .collect(),
             stamp: 0,
+            link_bits: chain
+                .links
+                .iter()
+                .map(|l| Self::pattern(u32::MAX, l.last_q_index))
+                .collect(),
         }
     }
 
@@ -131,7 +139,7 @@ impl SubsetMemo {
     /// The pose of link `k` for the joint choices `mask`: from the nearest
     /// ancestor whose pose is known this step, down the chain.
     pub(crate) fn pose(&mut self, chain: &Chain, k: usize, mask: u32) -> Isometry3<f64> {
-        let key = |l: usize| Self::pattern(mask, chain.links[l].last_q_index);
+        let key = |l: usize| mask as usize & self.link_bits[l];
         let mut top = k;
         while top > 0 && self.poses[top][key(top)].0 != self.stamp {
             top -= 1;
