@@ -158,7 +158,7 @@ fn nac(c: &mut Criterion) {
     c.bench_function("nac_1000_trials_box", |b| {
         b.iter(|| {
             let learner = Learner::new(&task, &cfg).unwrap();
-            black_box(learner.run(3, 0, &p, &stop, None).trials)
+            black_box(learner.run(3, 0, &p, &stop, None).map(|r| r.trials))
         })
     });
     let cfg = NacConfig::default();
@@ -167,7 +167,7 @@ fn nac(c: &mut Criterion) {
         b.iter(|| {
             seed += 1;
             let r = learn(&task, &cfg, seed, 0, &p, &stop).unwrap();
-            black_box(r.trials)
+            black_box(r.map(|r| r.trials))
         })
     });
 }

@@ -27,13 +27,10 @@ fn main() {
         ..NacConfig::default()
     };
     let clock = Instant::now();
-    let result = Learner::new(&task, &cfg).unwrap().run(
-        3,
-        0,
-        &AtomicU64::new(0),
-        &AtomicBool::new(false),
-        None,
-    );
+    let result = Learner::new(&task, &cfg)
+        .unwrap()
+        .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false), None)
+        .expect("nothing cancels it");
     println!(
         "{} trials, {} updates: {:.1} us a trial",
         result.trials,

@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
 
 use crate::error::{invalid, Error};
 use crate::nac::{Learner, LearningResult, NacConfig, Task};
@@ -111,53 +112,63 @@ impl Batch {
         self.jobs.is_empty()
     }
 
-    /// Runs all jobs on `threads` worker threads (None: rayon's default).
+    /// Runs all jobs on `threads` worker threads (None: rayon's default
+    /// count) and returns when they are done.
     pub fn run(&self, threads: Option<usize>) -> Result<(), Error> {
-        let mut builder = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = threads {
-            if t == 0 {
-                return Err(invalid("threads must be at least 1"));
-            }
-            builder = builder.num_threads(t);
-        }
-        let pool = builder
-            .build()
-            .map_err(|e| invalid(format!("cannot start worker threads: {e}")))?;
-        pool.install(|| {
-            // One stealable task per learner: learners take from milliseconds to
-            // seconds, and rayon's default chunks would leave a thread idle behind
-            // a chunk of slow ones.
-            self.jobs
-                .par_iter()
-                .enumerate()
-                .with_max_len(1)
-                .for_each(|(i, job)| {
-                    if self.cancel.load(Ordering::Relaxed) {
-                        return;
-                    }
-                    // Validated in `new`, so building the learner cannot fail here.
-                    if let Ok(learner) = Learner::new(&job.task, &job.config) {
-                        let race = self.race.as_ref().map(|r| &r.0);
-                        let result = learner.run(
-                            job.seed,
-                            job.learner,
-                            &self.trials_done,
-                            &self.cancel,
-                            race,
-                        );
-                        if !result.cancelled {
-                            self.results.lock().unwrap_or_else(|p| p.into_inner())[i] =
-                                Some(result);
-                            self.finished
-                                .lock()
-                                .unwrap_or_else(|p| p.into_inner())
-                                .push(i);
-                            self.learners_done.fetch_add(1, Ordering::Relaxed);
-                        }
-                    }
-                })
+        pool(threads)?.install(|| self.run_here());
+        Ok(())
+    }
+
+    /// Starts the jobs on `threads` worker threads and returns at once;
+    /// `done` is called on a worker when they are done, with the message of
+    /// a learner's panic if one panicked.
+    pub fn spawn(
+        self: Arc<Self>,
+        threads: Option<usize>,
+        done: impl FnOnce(Result<(), String>) + Send + 'static,
+    ) -> Result<(), Error> {
+        pool(threads)?.spawn(move || {
+            // rayon aborts the process on a panic in a spawned job: catch it
+            let outcome =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run_here()));
+            done(outcome.map_err(|p| {
+                p.downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| p.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a learner panicked".into())
+            }));
         });
         Ok(())
+    }
+
+    /// The jobs on the current rayon pool.
+    fn run_here(&self) {
+        // One stealable task per learner: learners take from milliseconds to
+        // seconds, and rayon's default chunks would leave a thread idle behind
+        // a chunk of slow ones.
+        self.jobs
+            .par_iter()
+            .enumerate()
+            .with_max_len(1)
+            .for_each(|(i, job)| {
+                if self.cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                // Validated in `new`, so building the learner cannot fail here.
+                if let Ok(learner) = Learner::new(&job.task, &job.config) {
+                    let race = self.race.as_ref().map(|r| &r.0);
+                    let result =
+                        learner.run(job.seed, job.learner, &self.trials_done, &self.cancel, race);
+                    if let Some(result) = result {
+                        self.results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(result);
+                        self.finished
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .push(i);
+                        self.learners_done.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+            })
     }
 
     pub fn trials_done(&self) -> u64 {
@@ -196,10 +207,35 @@ impl Batch {
     }
 }
 
+/// The worker pool of `threads` threads (None: rayon's default count),
+/// started on first use and kept for the next batch: a race of a few
+/// milliseconds would otherwise spend a good part of them starting threads.
+pub fn pool(threads: Option<usize>) -> Result<Arc<ThreadPool>, Error> {
+    static POOLS: Mutex<Vec<(Option<usize>, Arc<ThreadPool>)>> = Mutex::new(Vec::new());
+    if threads == Some(0) {
+        return Err(invalid("threads must be at least 1"));
+    }
+    let mut pools = POOLS.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((_, pool)) = pools.iter().find(|(t, _)| *t == threads) {
+        return Ok(pool.clone());
+    }
+    let mut builder = ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        builder = builder.num_threads(t);
+    }
+    let pool = Arc::new(
+        builder
+            .build()
+            .map_err(|e| invalid(format!("cannot start worker threads: {e}")))?,
+    );
+    pools.push((threads, pool.clone()));
+    Ok(pool)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nac::LearnMode;
+    use crate::nac::{LearnMode, Stop};
 
     fn task(goal: [f64; 2]) -> Arc<Task> {
         let mut task = crate::nac::tests::toy_task();
@@ -271,6 +307,42 @@ mod tests {
             let won = results[winner].as_ref().unwrap();
             assert_eq!(won.rewards, all[winner].rewards);
             assert_eq!(won.means, all[winner].means);
+        }
+    }
+
+    #[test]
+    fn a_race_winner_under_the_convergence_stop_learns_on_to_its_stop() {
+        let with_stop = |stop| {
+            let mut jobs = jobs();
+            let cfg = Arc::new(NacConfig {
+                stop,
+                ..(*jobs[0].config).clone()
+            });
+            jobs.iter_mut().for_each(|j| j.config = cfg.clone());
+            jobs
+        };
+        // Up to its first success a learner runs the same trials under either stop.
+        let first = run(with_stop(Stop::Distance), 1);
+        let key = |r: &LearningResult, i: usize| crate::nac::race_key(r.trials, i as u64);
+        let expected = (0..first.len()).min_by_key(|&i| key(&first[i], i)).unwrap();
+        let alone = run(with_stop(Stop::Convergence), 1);
+        for threads in [1, 2] {
+            let batch = Batch::new(with_stop(Stop::Convergence))
+                .unwrap()
+                .racing()
+                .unwrap();
+            batch.run(Some(threads)).unwrap();
+            assert_eq!(batch.winner(), Some(expected));
+            let results = batch.take_results();
+            let won = results[expected]
+                .as_ref()
+                .expect("the winner's result is kept");
+            assert!(
+                won.trials > first[expected].trials,
+                "it learned past its success"
+            );
+            assert_eq!(won.rewards, alone[expected].rewards);
+            assert_eq!(won.means, alone[expected].means);
         }
     }
 

@@ -203,6 +203,20 @@ def test_a_race_returns_the_success_of_fewest_trials_whatever_the_threads(blocke
         np.testing.assert_array_equal(r.rewards, alone[winner - 3].rewards)
 
 
+def test_a_race_under_the_convergence_stop_returns_its_winner_learned_to_its_stop(blocked_reach):
+    # the winner leads from its first success on and goes on learning to its
+    # own stop; it used to be stopped as a loser, and the race had no answer
+    first = learn_many(blocked_reach, NACConfig(max_trials=400), seed=5, learners=list(range(3, 7)), threads=2)
+    trials, winner = min((r.trials, 3 + i) for i, r in enumerate(first) if r.success)
+    config = NACConfig(max_trials=400, stop="convergence")
+    alone = learn(blocked_reach, config, seed=5, learner=winner)
+    assert alone.trials > trials
+    for threads in (1, 2):
+        r = learn(blocked_reach, config, seed=5, learner=3, race=4, threads=threads)
+        assert r.learner == winner and r.trials == alone.trials
+        np.testing.assert_array_equal(r.rewards, alone.rewards)
+
+
 def test_bad_races_are_refused(blocked_reach):
     for race, match in ((0, "race must be a number of learners"), (True, "race must be"), (2.5, "race must be")):
         with pytest.raises(ValueError, match=match):

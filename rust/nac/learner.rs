@@ -363,7 +363,6 @@ impl<'a> Learner<'a> {
             evaluation_ds_distances: record.evaluation_ds_distances,
             trials: record.trials,
             updates: record.updates,
-            cancelled: false,
         };
         let mut result = self.finish(success, log, Instant::now());
         result.wall_time = record.wall_time;
@@ -455,10 +454,11 @@ impl<'a> Learner<'a> {
     /// Learn until success, `max_trials`, reward convergence (if chosen) or a
     /// cancel request. In a race (`race`: the smallest [`race_key`] of a
     /// success so far, shared by the racing learners) the learner also
-    /// stops, as cancelled, once it can no longer win: when its next trial's
-    /// key exceeds that bound. The winner, the success of fewest trials
-    /// (ties to the lowest learner index), is never stopped, so it does not
-    /// depend on timing.
+    /// stops once it can no longer win: when its next trial's key exceeds
+    /// that bound. The winner, the success of fewest trials (ties to the
+    /// lowest learner index), is never stopped, so it does not depend on
+    /// timing. None when stopped: a result nobody keeps needs no final
+    /// rollouts (a race's losers would otherwise hold up its answer).
     pub fn run(
         mut self,
         seed: u64,
@@ -466,7 +466,7 @@ impl<'a> Learner<'a> {
         progress: &AtomicU64,
         cancel: &AtomicBool,
         race: Option<&AtomicU64>,
-    ) -> LearningResult {
+    ) -> Option<LearningResult> {
         let clock = Instant::now();
         let cfg = self.cfg;
         let mut log = Log {
@@ -475,20 +475,26 @@ impl<'a> Learner<'a> {
             evaluation_ds_distances: Vec::new(),
             trials: 1,
             updates: 0,
-            cancelled: false,
         };
         // Trial 1: the demonstrated means, no noise.
         let mut success = self.success_test();
         let (r1, ds1) = self.evaluate();
         log.rewards.push(r1);
         log.record(1, r1, ds1);
-        let won = |trials: usize| {
-            if let Some(best) = race {
-                best.fetch_min(race_key(trials, learner), Ordering::Relaxed);
-            }
+        // The key of this learner's first success: once it leads the race,
+        // it goes on to its own stop (the convergence stop learns past success).
+        let won = |trials: usize, first: Option<u64>| {
+            first.or_else(|| {
+                let key = race_key(trials, learner);
+                if let Some(best) = race {
+                    best.fetch_min(key, Ordering::Relaxed);
+                }
+                Some(key)
+            })
         };
+        let mut first_success = None;
         if success {
-            won(1);
+            first_success = won(1, first_success);
         }
         // Progress is shared by every worker: published in batches so the
         // counter's cache line is not passed between cores every trial.
@@ -496,11 +502,13 @@ impl<'a> Learner<'a> {
         let stop_on_success = cfg.stop == Stop::Distance;
         if !(success && stop_on_success) {
             for trial in 2..=cfg.max_trials {
-                let lost = race
-                    .is_some_and(|best| race_key(trial, learner) > best.load(Ordering::Relaxed));
+                let lost = race.is_some_and(|best| {
+                    let best = best.load(Ordering::Relaxed);
+                    first_success != Some(best) && race_key(trial, learner) > best
+                });
                 if lost || cancel.load(Ordering::Relaxed) {
-                    log.cancelled = true;
-                    break;
+                    progress.fetch_add(unpublished, Ordering::Relaxed);
+                    return None;
                 }
                 log.trials = trial;
                 let mut rng = ChaCha8Rng::seed_from_u64(trial_seed(seed, learner, trial as u64));
@@ -519,7 +527,7 @@ impl<'a> Learner<'a> {
                 self.task.basis.modulation_into(&self.theta, &mut self.m);
                 success = self.success_test();
                 if success {
-                    won(trial);
+                    first_success = won(trial, first_success);
                 }
                 if success && stop_on_success {
                     let (r, ds) = self.evaluate();
@@ -536,7 +544,7 @@ impl<'a> Learner<'a> {
             }
         }
         progress.fetch_add(unpublished, Ordering::Relaxed);
-        self.finish(success, log, clock)
+        Some(self.finish(success, log, clock))
     }
 
     /// The final rollouts of the learned means, and the result.
@@ -569,7 +577,6 @@ impl<'a> Learner<'a> {
             modulation_clearance,
             wall_time: clock.elapsed().as_secs_f64(),
             gamma_power: self.ds.params.gamma_power,
-            cancelled: log.cancelled,
         }
     }
 }
@@ -594,7 +601,6 @@ struct Log {
     evaluation_ds_distances: Vec<f64>,
     trials: usize,
     updates: usize,
-    cancelled: bool,
 }
 
 impl Log {
@@ -621,7 +627,8 @@ fn converged(evaluations: &[(usize, f64)], window: usize, epsilon: f64) -> bool 
     mean < epsilon
 }
 
-/// Runs one learner (index `learner` of its batch) to the end.
+/// Runs one learner (index `learner` of its batch) to the end; None if
+/// `cancel` stopped it.
 pub fn learn(
     task: &Task,
     cfg: &NacConfig,
@@ -629,7 +636,7 @@ pub fn learn(
     learner: u64,
     progress: &AtomicU64,
     cancel: &AtomicBool,
-) -> Result<LearningResult, Error> {
+) -> Result<Option<LearningResult>, Error> {
     Ok(Learner::new(task, cfg)?.run(seed, learner, progress, cancel, None))
 }
 

@@ -91,7 +91,7 @@ pub(crate) mod tests {
             ..NacConfig::default()
         };
         let (p, c) = (AtomicU64::new(0), AtomicBool::new(false));
-        let res = learn(&task, &cfg, 7, 0, &p, &c).unwrap();
+        let res = learn(&task, &cfg, 7, 0, &p, &c).unwrap().unwrap();
         assert!(
             res.success,
             "trials {} dist {}",
@@ -101,7 +101,9 @@ pub(crate) mod tests {
         assert_eq!(res.rewards.len(), res.trials);
         assert_eq!(p.load(Ordering::Relaxed) as usize, res.trials);
         // The same seed repeats bit for bit.
-        let again = learn(&task, &cfg, 7, 0, &AtomicU64::new(0), &c).unwrap();
+        let again = learn(&task, &cfg, 7, 0, &AtomicU64::new(0), &c)
+            .unwrap()
+            .unwrap();
         assert_eq!(res.rewards, again.rewards);
         assert_eq!(res.means, again.means);
     }
@@ -122,6 +124,7 @@ pub(crate) mod tests {
             &AtomicU64::new(0),
             &AtomicBool::new(false),
         )
+        .unwrap()
         .unwrap();
         assert!(res.success && res.trials == 1 && res.updates == 0);
     }

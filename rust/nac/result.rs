@@ -37,6 +37,4 @@ pub struct LearningResult {
     /// Gamma's exponent the final rollouts used: learned with `learn_gamma`,
     /// else the system's.
     pub gamma_power: f64,
-    /// Stopped early by a cancel request.
-    pub cancelled: bool,
 }

@@ -1,8 +1,7 @@
-//! Bindings of a batch of learners running in parallel on a background
-//! rayon pool, with progress, cancellation and results as they finish.
+//! Bindings of a batch of learners running in parallel on a kept rayon
+//! pool, with progress, cancellation and results as they finish.
 
 use std::sync::{Arc, Condvar, Mutex};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use pyo3::exceptions::PyValueError;
@@ -11,15 +10,17 @@ use pyo3::prelude::*;
 use super::nac::{PyLearningResult, PyNacConfig, PyTask};
 use super::to_py;
 use crate::batch::{Batch, Job};
-use crate::Error;
+
+/// How the workers ended: None while they run, else Ok or a learner's panic.
+type Outcome = Mutex<Option<Result<(), String>>>;
 
 #[pyclass(name = "BatchRun", module = "reachrl._core", frozen)]
 pub(crate) struct PyBatchRun {
     batch: Arc<Batch>,
-    handle: Mutex<Option<JoinHandle<Result<(), Error>>>>,
-    /// Set, and signalled, when the workers are done: `wait` returns at once
-    /// rather than at its next poll (a race of milliseconds would wait for it).
-    done: Arc<(Mutex<bool>, Condvar)>,
+    /// Set, and signalled, when the workers are done, with a learner's
+    /// panic if one panicked: `wait` returns at once rather than at its next
+    /// poll (a race of milliseconds would wait for it).
+    done: Arc<(Outcome, Condvar)>,
 }
 
 #[pymethods]
@@ -56,24 +57,17 @@ impl PyBatchRun {
             batch = batch.racing().map_err(to_py)?;
         }
         let batch = Arc::new(batch);
-        if threads == Some(0) {
-            return Err(PyValueError::new_err("threads must be at least 1"));
-        }
-        let runner = batch.clone();
-        let done = Arc::new((Mutex::new(false), Condvar::new()));
+        let done = Arc::new((Mutex::new(None), Condvar::new()));
         let signal = done.clone();
-        let handle = std::thread::spawn(move || {
-            let outcome = runner.run(threads);
-            let (flag, cv) = &*signal;
-            *flag.lock().unwrap_or_else(|p| p.into_inner()) = true;
-            cv.notify_all();
-            outcome
-        });
-        Ok(Self {
-            batch,
-            handle: Mutex::new(Some(handle)),
-            done,
-        })
+        batch
+            .clone()
+            .spawn(threads, move |outcome| {
+                let (flag, cv) = &*signal;
+                *flag.lock().unwrap_or_else(|p| p.into_inner()) = Some(outcome);
+                cv.notify_all();
+            })
+            .map_err(to_py)?;
+        Ok(Self { batch, done })
     }
 
     fn __len__(&self) -> usize {
@@ -91,10 +85,7 @@ impl PyBatchRun {
     }
 
     fn is_done(&self) -> bool {
-        self.handle
-            .lock()
-            .map(|h| h.as_ref().is_none_or(|h| h.is_finished()))
-            .unwrap_or(true)
+        self.done.0.lock().map(|d| d.is_some()).unwrap_or(true)
     }
 
     /// Waits up to `timeout` seconds (GIL released); true when the batch has finished.
@@ -103,10 +94,10 @@ impl PyBatchRun {
         py.detach(|| {
             let (flag, cv) = &*self.done;
             let mut finished = flag.lock().unwrap_or_else(|p| p.into_inner());
-            while !*finished {
+            while finished.is_none() {
                 let left = deadline.saturating_duration_since(Instant::now());
                 if left.is_zero() {
-                    return self.is_done();
+                    return false;
                 }
                 finished = cv
                     .wait_timeout(finished, left)
@@ -140,15 +131,18 @@ impl PyBatchRun {
     /// Waits for the workers to end and returns the results not taken yet,
     /// as (index, result) pairs.
     fn join(&self, py: Python<'_>) -> PyResult<Vec<(usize, PyLearningResult)>> {
-        let handle = self
-            .handle
-            .lock()
-            .map_err(|_| PyValueError::new_err("batch state poisoned"))?
-            .take();
-        if let Some(h) = handle {
-            py.detach(|| h.join())
-                .map_err(|_| PyValueError::new_err("a learner thread panicked"))?
-                .map_err(to_py)?;
+        let outcome = py.detach(|| {
+            let (flag, cv) = &*self.done;
+            let mut finished = flag.lock().unwrap_or_else(|p| p.into_inner());
+            while finished.is_none() {
+                finished = cv.wait(finished).unwrap_or_else(|p| p.into_inner());
+            }
+            finished.clone()
+        });
+        if let Some(Err(panic)) = outcome {
+            return Err(PyValueError::new_err(format!(
+                "a learner panicked: {panic}"
+            )));
         }
         let jobs = self.batch.jobs();
         Ok(self

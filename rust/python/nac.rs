@@ -429,6 +429,7 @@ pub(crate) fn learn(
                 &AtomicBool::new(false),
             )
         })
-        .map_err(to_py)?;
+        .map_err(to_py)?
+        .ok_or_else(|| PyValueError::new_err("the learner stopped before its end"))?;
     Ok(PyLearningResult::new(result, &task.inner.basis))
 }

@@ -31,13 +31,10 @@ fn the_trials_workload_is_bit_identical() {
         sigma_min: Some(0.0),
         ..NacConfig::default()
     };
-    let result = Learner::new(&task, &cfg).unwrap().run(
-        3,
-        0,
-        &AtomicU64::new(0),
-        &AtomicBool::new(false),
-        None,
-    );
+    let result = Learner::new(&task, &cfg)
+        .unwrap()
+        .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false), None)
+        .expect("nothing cancels it");
     assert_eq!((result.trials, result.updates), (1001, 180));
     assert_eq!(digest(&result.means), MEANS);
     assert_eq!(digest(&result.rewards), REWARDS);
