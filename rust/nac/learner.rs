@@ -364,7 +364,7 @@ impl<'a> Learner<'a> {
             trials: record.trials,
             updates: record.updates,
         };
-        let mut result = self.finish(success, log, Instant::now());
+        let mut result = self.finish(success, log, Instant::now(), false);
         result.wall_time = record.wall_time;
         result
     }
@@ -479,6 +479,9 @@ impl<'a> Learner<'a> {
         // Trial 1: the demonstrated means, no noise.
         let mut success = self.success_test();
         let (r1, ds1) = self.evaluate();
+        // Whether the buffers hold both rollouts of the current means (a
+        // success test and its evaluation since the last noisy trial).
+        let mut evaluated = true;
         log.rewards.push(r1);
         log.record(1, r1, ds1);
         // The key of this learner's first success: once it leads the race,
@@ -511,6 +514,7 @@ impl<'a> Learner<'a> {
                     return None;
                 }
                 log.trials = trial;
+                evaluated = false;
                 let mut rng = ChaCha8Rng::seed_from_u64(trial_seed(seed, learner, trial as u64));
                 let r = self.noisy_trial(|| rng.sample(StandardNormal));
                 log.rewards.push(r);
@@ -532,11 +536,13 @@ impl<'a> Learner<'a> {
                 if success && stop_on_success {
                     let (r, ds) = self.evaluate();
                     log.record(trial, r, ds);
+                    evaluated = true;
                     break;
                 }
                 if cfg.stop == Stop::Convergence {
                     let (r, ds) = self.evaluate();
                     log.record(trial, r, ds);
+                    evaluated = true;
                     if converged(&log.evaluations, cfg.h_r, cfg.epsilon_r) {
                         break;
                     }
@@ -544,16 +550,31 @@ impl<'a> Learner<'a> {
             }
         }
         progress.fetch_add(unpublished, Ordering::Relaxed);
-        Some(self.finish(success, log, clock))
+        Some(self.finish(success, log, clock, evaluated))
     }
 
-    /// The final rollouts of the learned means, and the result.
-    fn finish(mut self, success: bool, log: Log, clock: Instant) -> LearningResult {
-        self.task.basis.modulation_into(&self.theta, &mut self.m);
-        self.rollout(Mode::Ds, Command::Means, Record::Test);
-        let ds_trajectory = self.test_traj.clone();
-        self.rollout(Mode::Modulation, Command::Means, Record::Test);
-        let modulation_trajectory = self.test_traj.clone();
+    /// The final rollouts of the learned means, and the result. `evaluated`:
+    /// the success test and the evaluation of these means left both
+    /// rollouts in the buffers (the same commands, the same trajectories).
+    fn finish(
+        mut self,
+        success: bool,
+        log: Log,
+        clock: Instant,
+        evaluated: bool,
+    ) -> LearningResult {
+        let (ds_trajectory, modulation_trajectory) = if evaluated {
+            match self.cfg.mode {
+                LearnMode::DsRl => (self.test_traj.clone(), self.traj.clone()),
+                LearnMode::Rl => (self.traj.clone(), self.test_traj.clone()),
+            }
+        } else {
+            self.task.basis.modulation_into(&self.theta, &mut self.m);
+            self.rollout(Mode::Ds, Command::Means, Record::Test);
+            let ds_trajectory = self.test_traj.clone();
+            self.rollout(Mode::Modulation, Command::Means, Record::Test);
+            (ds_trajectory, self.test_traj.clone())
+        };
         let ds_hand = self.scene.hand_path(&ds_trajectory);
         let modulation_hand = self.scene.hand_path(&modulation_trajectory);
         let ds_clearance = self.scene.clearance(&ds_trajectory);
