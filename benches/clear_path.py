@@ -9,9 +9,11 @@ and a post on the path (the robot-grade defaults of task files,
   can no longer be the first to succeed (fewest trials, ties to the lowest
   index: the answer does not depend on timing).
 
-    python benches/clear_path.py [--seeds 20] [--threads 2]
+    python benches/clear_path.py [--seeds 20] [--threads 2] [--around]
 
-Prints a markdown table for docs/benchmarks.md.
+Prints a markdown table for docs/benchmarks.md. ``--around`` times instead
+what a call costs around its trials, on the box task: ``learn`` and races of
+one and two with ``max_trials=2``, median of 40 calls each.
 """
 
 from __future__ import annotations
@@ -49,28 +51,51 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--around", action="store_true", help="time a call around its trials (max_trials=2)")
     args = ap.parse_args()
+    if args.around:
+        around(args.threads)
+        return
     rows = []
     for name, (task, config) in tasks().items():
         reachrl.learn(task, config, seed=999)  # warm: imports, pool start
         for label, race in (("learn", None), ("learn(race=2)", 2), ("learn(race=8)", 8)):
-            walls, trials, solved = [], [], 0
+            walls, trials, outside, solved = [], [], [], 0
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
                 r = reachrl.learn(task, config, seed=seed, race=race, threads=args.threads)
                 walls.append(time.perf_counter() - t0)
+                outside.append(walls[-1] - r.wall_time)  # the call less the answer's own learning
                 trials.append(r.trials)
                 solved += r.success
-            rows.append((name, label, statistics.median(walls), statistics.median(trials), solved))
-            print(
-                f"{name}, {label}: median {1000 * rows[-1][2]:.1f} ms, {rows[-1][3]:g} trials, {solved}/{args.seeds}", flush=True
-            )
+            row = (name, label, statistics.median(walls), statistics.median(outside), statistics.median(trials), solved)
+            rows.append(row)
+            print(f"{name}, {label}: median {1000 * row[2]:.1f} ms, {row[4]:g} trials, {solved}/{args.seeds}", flush=True)
     print()
     print(f"{platform.processor() or platform.machine()}, {args.threads} threads, {args.seeds} seeds")
-    print("| task | call | median wall | median trials of the answer | solved |")
-    print("|---|---|---|---|---|")
-    for name, label, wall, trials, solved in rows:
-        print(f"| {name} | `{label}` | {1000 * wall:.1f} ms | {trials:g} | {solved}/{args.seeds} |")
+    print("| task | call | median wall | median wall less the answer's own | median trials of the answer | solved |")
+    print("|---|---|---|---|---|---|")
+    for name, label, wall, outside, trials, solved in rows:
+        print(f"| {name} | `{label}` | {1000 * wall:.1f} ms | {1000 * outside:.2f} ms | {trials:g} | {solved}/{args.seeds} |")
+
+
+def around(threads: int) -> None:
+    """What a call costs besides its trials: two trials each, box task."""
+    import dataclasses
+
+    import reachrl
+    from reachrl.paper.tasks import box_task
+
+    task = box_task()
+    config = dataclasses.replace(reachrl.NACConfig(), max_trials=2)
+    reachrl.learn(task, config, seed=999)
+    for label, race, th in (("learn", None, 1), ("learn(race=1)", 1, 1), ("learn(race=2)", 2, threads)):
+        walls = []
+        for seed in range(40):
+            t0 = time.perf_counter()
+            reachrl.learn(task, config, seed=seed, race=race, threads=th)
+            walls.append(time.perf_counter() - t0)
+        print(f"box task, max_trials=2, {label}: median {1000 * statistics.median(walls):.3f} ms", flush=True)
 
 
 if __name__ == "__main__":
