@@ -210,12 +210,23 @@ impl Batch {
 /// The worker pool of `threads` threads (None: rayon's default count),
 /// started on first use and kept for the next batch: a race of a few
 /// milliseconds would otherwise spend a good part of them starting threads.
+/// Pools are kept per process: a child forked from this one (a process
+/// pool's worker) inherits them without their threads, and starts its own.
 pub fn pool(threads: Option<usize>) -> Result<Arc<ThreadPool>, Error> {
-    static POOLS: Mutex<Vec<(Option<usize>, Arc<ThreadPool>)>> = Mutex::new(Vec::new());
+    /// The process the pools were started in, and the pools by thread count.
+    struct Pools(u32, Vec<(Option<usize>, Arc<ThreadPool>)>);
+    static POOLS: Mutex<Pools> = Mutex::new(Pools(0, Vec::new()));
     if threads == Some(0) {
         return Err(invalid("threads must be at least 1"));
     }
-    let mut pools = POOLS.lock().unwrap_or_else(|p| p.into_inner());
+    let mut guard = POOLS.lock().unwrap_or_else(|p| p.into_inner());
+    let Pools(owner, pools) = &mut *guard;
+    if *owner != std::process::id() {
+        // the parent's pools have no threads here; dropping one would
+        // signal workers that do not exist, so they are forgotten
+        std::mem::take(pools).into_iter().for_each(std::mem::forget);
+        *owner = std::process::id();
+    }
     if let Some((_, pool)) = pools.iter().find(|(t, _)| *t == threads) {
         return Ok(pool.clone());
     }

@@ -195,3 +195,18 @@ def test_ctrl_c_stops_the_running_chunks_of_a_tcp_cluster(tcp_cluster, blocked_r
     assert busy[-1] < 0.1, f"the worker still computes after Ctrl-C (CPU seconds per half second: {busy})"
     again = learn_many(blocked_reach, CFG, runs=1, seed=0, executor=client, threads=1, progress=False)
     same(again[0], learn(blocked_reach, CFG, seed=0, learner=0))
+
+
+def _learn_two(task):  # a forked worker's job: module level, so it can be named
+    return [r.trials for r in learn_many(task, NACConfig(max_trials=20), runs=2, threads=2, progress=False)]
+
+
+def test_a_forked_process_starts_its_own_workers(blocked_reach):
+    # the kept worker pools are inherited by a fork without their threads;
+    # a forked worker that used them would wait forever
+    import multiprocessing
+
+    here = _learn_two(blocked_reach)
+    with multiprocessing.get_context("fork").Pool(1) as forked:
+        there = forked.apply_async(_learn_two, (blocked_reach,)).get(timeout=60)
+    assert there == here
