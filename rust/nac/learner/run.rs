@@ -52,21 +52,17 @@ impl Learner<'_> {
         let mut evaluated = true;
         log.rewards.push(r1);
         log.record(1, r1, ds1);
-        // The key of this learner's first success: once it leads the race,
-        // it goes on to its own stop (the convergence stop learns past success).
-        let won = |trials: usize, first: Option<u64>| {
-            first.or_else(|| {
-                let key = race_key(trials, learner);
-                if let Some(best) = race {
-                    best.fetch_min(key, Ordering::Relaxed);
-                }
-                Some(key)
-            })
+        // A success's key, published to the race. The key of this learner's
+        // first success is kept: once it leads the race, it goes on to its
+        // own stop (the convergence stop learns past success).
+        let won = |trials: usize| {
+            let key = race_key(trials, learner);
+            if let Some(best) = race {
+                best.fetch_min(key, Ordering::Relaxed);
+            }
+            key
         };
-        let mut first_success = None;
-        if success {
-            first_success = won(1, first_success);
-        }
+        let mut first_success = success.then(|| won(1));
         // Progress is shared by every worker: published in batches so the
         // counter's cache line is not passed between cores every trial.
         let mut unpublished = 1u64;
@@ -98,8 +94,8 @@ impl Learner<'_> {
                 log.updates += 1;
                 self.task.basis.modulation_into(&self.theta, &mut self.m);
                 success = self.success_test();
-                if success {
-                    first_success = won(trial, first_success);
+                if success && first_success.is_none() {
+                    first_success = Some(won(trial));
                 }
                 if success && stop_on_success {
                     let (r, ds) = self.evaluate();
