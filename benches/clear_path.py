@@ -60,17 +60,24 @@ def main() -> None:
     for name, (task, config) in tasks().items():
         reachrl.learn(task, config, seed=999)  # warm: imports, pool start
         for label, race in (("learn", None), ("learn(race=2)", 2), ("learn(race=8)", 8)):
-            walls, trials, outside, solved = [], [], [], 0
+            walls, trials, outside, updates, per_rollout, solved = [], [], [], [], [], 0
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
                 r = reachrl.learn(task, config, seed=seed, race=race, threads=args.threads)
                 walls.append(time.perf_counter() - t0)
                 outside.append(walls[-1] - r.wall_time)  # the call less the answer's own learning
                 trials.append(r.trials)
+                updates.append(r.updates)
+                # trial 1's test and evaluation, the noisy trials, a test after each update, the last evaluation
+                per_rollout.append(r.wall_time / (2 + (r.trials - 1) + r.updates + 1))
                 solved += r.success
             row = (name, label, statistics.median(walls), statistics.median(outside), statistics.median(trials), solved)
             rows.append(row)
-            print(f"{name}, {label}: median {1000 * row[2]:.1f} ms, {row[4]:g} trials, {solved}/{args.seeds}", flush=True)
+            print(
+                f"{name}, {label}: median {1000 * row[2]:.1f} ms, {row[4]:g} trials, {statistics.median(updates):g} updates, "
+                f"{1e6 * statistics.median(per_rollout):.0f} us a rollout of the answer, {solved}/{args.seeds}",
+                flush=True,
+            )
     print()
     print(f"{platform.processor() or platform.machine()}, {args.threads} threads, {args.seeds} seeds")
     print("| task | call | median wall | median wall less the answer's own | median trials of the answer | solved |")
