@@ -123,6 +123,13 @@ impl Obstruction for ArmInScene<'_> {
                 .self_touches(&self.poses, first_moved, &self.excluded)
     }
 
+    fn begin_rollout(&mut self) {
+        self.blocker = usize::MAX;
+        self.witnesses
+            .iter_mut()
+            .for_each(|w| *w = Witness::default());
+    }
+
     fn check_start(&mut self, q: &[f64]) -> Result<(), Error> {
         if self.arm.self_collision() {
             // Pairs that touch at the start (a gripper's fingers, say) are

@@ -39,6 +39,13 @@ pub trait Obstruction {
         Ok(())
     }
 
+    /// Called at a rollout's start. An implementation that remembers its
+    /// last queries to answer the next ones faster forgets them here, so
+    /// that a rollout's verdicts depend on its own path alone, not on the
+    /// rollouts the same checker ran before (a learner's lanes run its
+    /// trials on checkers of their own).
+    fn begin_rollout(&mut self) {}
+
     /// Called when a blocked step starts trying subsets of its joints: every
     /// configuration [`Self::blocks_subset`] then sees takes each joint from
     /// either `xs` or `cand`, so an implementation may share work between them.

@@ -398,6 +398,7 @@ impl DynamicalSystem {
             gamma_power,
         } = self.params;
         let inv_dt = 1.0 / dt;
+        obstruction.begin_rollout();
         ws.xs.copy_from_slice(start);
         ws.vs.iter_mut().for_each(|v| *v = 0.0);
         traj.positions[..s].copy_from_slice(&ws.xs);

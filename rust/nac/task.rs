@@ -186,6 +186,13 @@ impl Obstruction for TaskScene<'_> {
         }
     }
 
+    fn begin_rollout(&mut self) {
+        match self {
+            TaskScene::Free(u) => u.begin_rollout(),
+            TaskScene::Arm(a) => a.begin_rollout(),
+        }
+    }
+
     // The arm's subset memo shares link poses and verdicts between the
     // subsets `slide` tries; the learner's rollouts get it too.
     fn begin_subsets(&mut self, xs: &[f64], cand: &[f64]) {
