@@ -4,7 +4,9 @@ seeds, on the box task (package defaults) and on the Panda with its meshes
 and a post on the path (the robot-grade defaults of task files,
 ``examples/tasks/make_panda.py``). Beside each other, in one run:
 
-- ``learn``: one learner to success (the call the paper makes);
+- ``learn``: one learner to success (the call the paper makes), on one
+  thread, and on ``--threads`` threads, where its next trials run ahead on
+  the spare ones (lanes; the same answer);
 - ``learn(race=N)``: N learners advanced in parallel, each stopping once it
   can no longer be the first to succeed (fewest trials, ties to the lowest
   index: the answer does not depend on timing).
@@ -59,16 +61,23 @@ def main() -> None:
     rows = []
     for name, (task, config) in tasks().items():
         reachrl.learn(task, config, seed=999)  # warm: imports, pool start
-        for label, race in (("learn", None), ("learn(race=2)", 2), ("learn(race=8)", 8)):
+        calls = (
+            ("learn, 1 thread", None, 1),
+            ("learn", None, args.threads),
+            ("learn(race=2)", 2, args.threads),
+            ("learn(race=8)", 8, args.threads),
+        )
+        for label, race, threads in calls:
             walls, trials, outside, updates, per_rollout, solved = [], [], [], [], [], 0
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
-                r = reachrl.learn(task, config, seed=seed, race=race, threads=args.threads)
+                r = reachrl.learn(task, config, seed=seed, race=race, threads=threads)
                 walls.append(time.perf_counter() - t0)
                 outside.append(walls[-1] - r.wall_time)  # the call less the answer's own learning
                 trials.append(r.trials)
                 updates.append(r.updates)
-                # trial 1's test and evaluation, the noisy trials, a test after each update, the last evaluation
+                # trial 1's test and evaluation, the noisy trials, a test after each update, the last
+                # evaluation (as one lane runs them)
                 per_rollout.append(r.wall_time / (2 + (r.trials - 1) + r.updates + 1))
                 solved += r.success
             row = (name, label, statistics.median(walls), statistics.median(outside), statistics.median(trials), solved)

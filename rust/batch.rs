@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
 use crate::error::{invalid, Error};
-use crate::nac::{Learner, LearningResult, NacConfig, Task};
+use crate::nac::{Learner, LearningResult, NacConfig, Task, MAX_LANES};
 
 /// One learner to run.
 #[derive(Clone)]
@@ -21,6 +21,23 @@ pub struct Job {
     pub config: Arc<NacConfig>,
     pub seed: u64,
     pub learner: u64,
+}
+
+/// Runs one learner on the calling thread, the other threads of a kept
+/// pool of `threads` (None: one a core) as the helpers of its lanes (up to
+/// [`MAX_LANES`]); None if it stopped before its end. The result is the
+/// same whatever the threads.
+pub fn learn_alone(job: &Job, threads: Option<usize>) -> Result<Option<LearningResult>, Error> {
+    let pool = pool(threads)?;
+    let lanes = pool.current_num_threads().clamp(1, MAX_LANES);
+    let learner = Learner::new(&job.task, &job.config)?.with_lanes(lanes, Some(pool))?;
+    Ok(learner.run(
+        job.seed,
+        job.learner,
+        &AtomicU64::new(0),
+        &AtomicBool::new(false),
+        None,
+    ))
 }
 
 /// A value on a cache line of its own (128 bytes: two lines, for the
@@ -143,6 +160,9 @@ impl Batch {
 
     /// The jobs on the current rayon pool.
     fn run_here(&self) {
+        // Threads beyond one a learner become lanes that run its next trials
+        // ahead (a lone `learn` on two threads); the result is the same.
+        let lanes = (rayon::current_num_threads() / self.jobs.len().max(1)).clamp(1, MAX_LANES);
         // One stealable task per learner: learners take from milliseconds to
         // seconds, and rayon's default chunks would leave a thread idle behind
         // a chunk of slow ones.
@@ -155,7 +175,9 @@ impl Batch {
                     return;
                 }
                 // Validated in `new`, so building the learner cannot fail here.
-                if let Ok(learner) = Learner::new(&job.task, &job.config) {
+                let learner =
+                    Learner::new(&job.task, &job.config).and_then(|l| l.with_lanes(lanes, None));
+                if let Ok(learner) = learner {
                     let race = self.race.as_ref().map(|r| &r.0);
                     let result =
                         learner.run(job.seed, job.learner, &self.trials_done, &self.cancel, race);

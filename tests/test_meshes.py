@@ -219,6 +219,28 @@ def test_a_third_party_seven_joint_arm_learns_a_clear_path_with_the_defaults():
         assert (np.asarray(task.robot.distance(q, task.scene)) > 0).all()
 
 
+def test_a_mesh_arm_learns_the_same_on_any_threads():
+    """A hull pair keeps witnesses of its last queries; they are forgotten
+    at each rollout's start, so a learner whose trials run ahead on other
+    threads' lanes learns what it learns alone."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "tasks"))
+    from new_robot_study import iiwa_task
+
+    task = iiwa_task()
+    config = NACConfig(max_trials=80)
+    one = reachrl.learn(task, config, seed=1, threads=1)
+    assert one.updates > 0
+    for threads in (2, 3):
+        r = reachrl.learn(task, config, seed=1, threads=threads)
+        assert (r.trials, r.updates) == (one.trials, one.updates)
+        np.testing.assert_array_equal(r.rewards, one.rewards)
+        np.testing.assert_array_equal(r.ds_trajectory.positions, one.ds_trajectory.positions)
+    [many] = reachrl.learn_many(task, config, runs=1, seed=1, threads=1, progress=False)
+    np.testing.assert_array_equal(many.rewards, one.rewards)
+
+
 def test_the_whole_panda_is_tested_fingers_included_as_pybullet_says():
     """The fingers hang off panda_hand by their own joints: held open at
     0.04 m (the second mimics the first), they are tested where pybullet

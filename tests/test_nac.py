@@ -217,6 +217,27 @@ def test_a_race_under_the_convergence_stop_returns_its_winner_learned_to_its_sto
         np.testing.assert_array_equal(r.rewards, alone.rewards)
 
 
+def test_a_learner_runs_its_trials_ahead_on_spare_threads_and_learns_the_same(blocked_reach):
+    # on more threads than learners, each learner's next trials run ahead on
+    # the spare ones (dropped and run again when an update moves the means)
+    for config in (NACConfig(max_trials=400), NACConfig(max_trials=300, stop="convergence")):
+        one = learn(blocked_reach, config, seed=5, learner=3, threads=1)
+        assert one.updates > 1
+        for threads in (2, 3, 5):
+            r = learn(blocked_reach, config, seed=5, learner=3, threads=threads)
+            assert (r.trials, r.updates, r.success) == (one.trials, one.updates, one.success)
+            np.testing.assert_array_equal(r.rewards, one.rewards)
+            np.testing.assert_array_equal(r.means, one.means)
+            np.testing.assert_array_equal(r.ds_trajectory.positions, one.ds_trajectory.positions)
+            np.testing.assert_array_equal(r.modulation_trajectory.positions, one.modulation_trajectory.positions)
+    # a race of two on four threads: two lanes a learner
+    alone = learn_many(blocked_reach, NACConfig(max_trials=400), seed=5, learners=[3, 4], threads=1)
+    trials, winner = min((r.trials, 3 + i) for i, r in enumerate(alone) if r.success)
+    r = learn(blocked_reach, NACConfig(max_trials=400), seed=5, learner=3, race=2, threads=4)
+    assert (r.learner, r.trials) == (winner, trials)
+    np.testing.assert_array_equal(r.rewards, alone[winner - 3].rewards)
+
+
 def test_bad_races_are_refused(blocked_reach):
     for race, match in ((0, "race must be a number of learners"), (True, "race must be"), (2.5, "race must be")):
         with pytest.raises(ValueError, match=match):

@@ -55,6 +55,11 @@ def learn(
     on the threads or their timing: the quickest way to a clear path.
     Without a success, the learner ending nearest the goal.
 
+    A NAC learner also runs its next trials ahead on the threads a race
+    leaves free (one learner: all but its own, up to four lanes), as if
+    the means did not move; a trial run ahead of an update is dropped and
+    run again, so the result is the same on any number of threads.
+
     Returns
     -------
     LearningResult
@@ -65,6 +70,8 @@ def learn(
     if not isinstance(task, Task):
         raise ValueError(f"task must be a reachrl.Task, got {type(task).__name__}")
     seed, learner = _seed(seed, "seed"), _seed(learner, "learner")
+    if threads is not None:
+        threads = as_count(threads, "threads", 1, 4096, what="None or a number of threads")
     if race is not None:
         race = as_count(race, "race", 1, 100_000, what="a number of learners")
         if method != "nac" or settings is not None:
@@ -76,7 +83,7 @@ def learn(
         return policy_search.search(task, config, method, settings, seed, learner)
     if settings is not None:
         raise ValueError("settings are for the black-box methods; the NAC's are its NACConfig")
-    return nac.run(task, config, seed, learner)
+    return nac.run(task, config, seed, learner, threads)
 
 
 def _per_learner(value: Any, n: int, kind: type, name: str) -> list[Any]:

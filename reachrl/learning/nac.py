@@ -16,14 +16,16 @@ from .result import Interrupted, LearningResult
 from .task import Task
 
 
-def run(task: Task, config: NACConfig, seed: int, learner: int) -> LearningResult:
+def run(task: Task, config: NACConfig, seed: int, learner: int, threads: int | None = None) -> LearningResult:
     """One NAC learner on ``task``, its random streams seeded by ``(seed, learner, trial)``.
+    On ``threads`` threads (None: all cores) it runs its next trials ahead
+    on the spare ones, up to four at once; the result is the same.
 
     Returns
     -------
     LearningResult
     """
-    r = _core.learn(task._core(config), config._core(), seed, learner)
+    r = _core.learn(task._core(config), config._core(), seed, learner, threads)
     return LearningResult._from_core(r, task, seed, learner)
 
 
@@ -44,7 +46,7 @@ def race(task: Task, config: NACConfig, seed: int, learners: Sequence[int], thre
         [config._core()] * n,
         [seed] * n,
         list(learners),
-        None if threads is None else min(threads, n),
+        threads,  # beyond one a learner, the spare threads run its trials ahead
         True,
     )
     try:
@@ -95,7 +97,7 @@ def run_many(
         [c._core() for c in configs],
         list(seeds),
         list(learners),
-        None if threads is None else min(threads, n),  # a pool wider than the batch only costs its start
+        threads,  # beyond one a learner, the spare threads run its trials ahead
     )
     results: list[LearningResult | None] = [None] * n
 

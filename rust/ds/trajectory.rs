@@ -21,6 +21,14 @@ impl Trajectory {
         }
     }
 
+    /// Makes this a copy of `other`, reusing the buffers.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.dof = other.dof;
+        self.positions.clone_from(&other.positions);
+        self.velocities.clone_from(&other.velocities);
+        self.blocked.clone_from(&other.blocked);
+    }
+
     /// Number of states `N`.
     pub fn len(&self) -> usize {
         self.positions.len() / self.dof.max(1)

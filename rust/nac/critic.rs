@@ -19,7 +19,6 @@
 
 use super::basis::ModulationBasis;
 use super::config::Exploration;
-use super::exploration::ExplorationNoise;
 
 /// In-place Cholesky solve of the small SPD system `a x = b` (p x p,
 /// row-major); `l` is scratch of p*p. Returns false if `a` is not positive
@@ -129,22 +128,24 @@ impl Critic {
         self.n_params
     }
 
-    /// The basis vector `phi` of this trial (eq 25) from the noise's score.
+    /// The basis vector `phi` of this trial (eq 25) from the score of its
+    /// noise of kind `kind` (`ExplorationNoise::score`).
     pub(crate) fn fill_basis(
         &mut self,
-        noise: &ExplorationNoise,
+        kind: Exploration,
+        score: &[f64],
         basis: &ModulationBasis,
         gamma_d: f64,
     ) {
         let (n, k, s) = (basis.n, basis.k, basis.s);
         self.phi.iter_mut().for_each(|x| *x = 0.0);
-        match noise.kind {
+        match kind {
             Exploration::Episode => {
                 self.phi[0] = 1.0;
                 for a in 0..self.n_components {
                     let j = self.first_component + a;
                     self.phi[1 + a * s..1 + (a + 1) * s]
-                        .copy_from_slice(&noise.score[j * s..(j + 1) * s]);
+                        .copy_from_slice(&score[j * s..(j + 1) * s]);
                 }
             }
             Exploration::Step => {
@@ -154,7 +155,7 @@ impl Critic {
                     for a in 0..self.n_components {
                         let w = g * basis.h[t * k + self.first_component + a];
                         for i in 0..s {
-                            self.phi[1 + a * s + i] += w * noise.score[t * s + i];
+                            self.phi[1 + a * s + i] += w * score[t * s + i];
                         }
                     }
                     g *= gamma_d;

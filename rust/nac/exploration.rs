@@ -70,6 +70,7 @@ fn floored_factor(
 
 /// The exploration of one learner: the covariance factors, this trial's
 /// noise and its score.
+#[derive(Clone)]
 pub(crate) struct ExplorationNoise {
     pub(crate) kind: Exploration,
     /// Lower Cholesky factors (scaled by sigma_scale) of the exploration

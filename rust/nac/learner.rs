@@ -1,5 +1,6 @@
-//! The learner: trials, the actor's step (eq 30) and the success test (its
-//! run to a stop is in `run`).
+//! The learner: the critics and the actor's step (eq 30). Its run to a stop
+//! is in `run`; a rollout engine with its trials and success test in
+//! `lane`; trials run ahead on several lanes in `lanes`.
 //!
 //! Trial 1 is the success test of the demonstrated means. Every later trial
 //! draws exploration noise (eq 15), rolls the noisy command out with the
@@ -17,36 +18,24 @@
 //! or the modulation alone (`rl`) must end within `d` of the goal, and, for
 //! the forbidden-volume reward, keep the hand out of the volumes.
 //!
-//! All buffers live in a [`Learner`] sized once; a trial allocates nothing.
+//! All buffers live in a [`Learner`] and its lanes, sized once; a trial
+//! allocates nothing.
 
+mod lane;
+mod lanes;
 mod run;
 
+pub use lanes::MAX_LANES;
 pub use run::{learn, race_key, RunRecord};
 
-use super::config::{CriticKind, LearnMode, NacConfig, StepRule};
+use super::config::{CriticKind, NacConfig, StepRule};
 use super::critic::Critic;
 use super::exploration::ExplorationNoise;
-use super::task::{Task, TaskScene};
-use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED};
+use super::task::Task;
 use crate::error::{invalid, Error};
-
-/// Which command a rollout executes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Command {
-    /// This trial's noisy command `r`.
-    Noisy,
-    /// The modulation `m` of the current means.
-    Means,
-}
-
-/// Where a rollout is recorded.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Record {
-    /// The trial's own rollout, which the reward scores.
-    Trial,
-    /// The success test's.
-    Test,
-}
+use lane::Lane;
+use rayon::ThreadPool;
+use std::sync::Arc;
 
 /// One probed trial: the noisy command (N x s), its reward, each critic's basis vector.
 pub type Probe = (Vec<f64>, f64, Vec<Vec<f64>>);
@@ -55,39 +44,18 @@ pub type Probe = (Vec<f64>, f64, Vec<Vec<f64>>);
 pub struct Learner<'a> {
     task: &'a Task,
     cfg: &'a NacConfig,
-    scene: TaskScene<'a>,
-    ws: Workspace,
-    traj: Trajectory,
-    test_traj: Trajectory,
-    /// With `settle`: the tested path's tail to rest.
-    test_tail: Trajectory,
+    /// Its rollout engines: one, or more to run trials ahead ([`Self::with_lanes`]).
+    lanes: Vec<Lane<'a>>,
     /// The means being learned (K x s).
     theta: Vec<f64>,
-    /// Their modulation (N x s), and trial 1's (the demonstrated one).
-    m: Vec<f64>,
-    m1: Vec<f64>,
-    /// This trial's noisy command (N x s).
-    r_cmd: Vec<f64>,
-    noise: ExplorationNoise,
     critics: Vec<Critic>,
     /// Scratch of the critics' Cholesky solve.
     scratch_l: Vec<f64>,
-    /// The hand at the goal configuration, for the hand-tolerance test.
-    goal_hand: Option<nalgebra::Vector3<f64>>,
-    /// The learner's own copy of the task's system, whose gamma exponent it
-    /// sets per rollout when it learns gamma.
-    ds: DynamicalSystem,
-    /// With a learned gamma: `ln p` of the means, this trial's `ln p'`, and
-    /// the exponent's critic.
+    /// With a learned gamma: `ln p` of the means and the exponent's critic.
     log_gamma: f64,
-    trial_log_gamma: f64,
     gamma_critic: Option<Critic>,
-}
-
-/// The exponent of gamma for `ln p`, within the family's range.
-fn gamma_power_of(log_p: f64) -> f64 {
-    let (lo, hi) = crate::ds::POWER_RANGE;
-    log_p.exp().clamp(lo, hi)
+    /// Where the lanes' helpers run (None: the pool the learner runs in).
+    helpers: Option<Arc<ThreadPool>>,
 }
 
 impl<'a> Learner<'a> {
@@ -129,30 +97,16 @@ impl<'a> Learner<'a> {
             })
             .collect::<Vec<_>>();
         let pmax = critics.iter().map(|c| c.n_params()).max().unwrap_or(1);
-        let mut scene = task.scene_checker();
-        // Validated with the task; called on this checker so that what the
-        // start sets up (the self pairs touching there) holds for its rollouts.
-        scene.check_start(&task.start)?;
-        let goal_hand = scene.hand_point(&task.goal);
-        let mut learner = Self {
+        let mut m1 = vec![0.0; n * s];
+        b.modulation_into(&b.mu, &mut m1);
+        Ok(Self {
             task,
             cfg,
-            scene,
-            ws: Workspace::new(s),
-            traj: Trajectory::new(n, s),
-            test_traj: Trajectory::new(n, s),
-            test_tail: Trajectory::new(0, s),
+            lanes: vec![Lane::new(task, cfg, noise, &m1)?],
             theta: b.mu.clone(),
-            m: vec![0.0; n * s],
-            m1: vec![0.0; n * s],
-            r_cmd: vec![0.0; n * s],
-            noise,
             critics,
             scratch_l: vec![0.0; pmax * pmax],
-            goal_hand,
-            ds: task.ds.clone(),
             log_gamma: task.ds.params.gamma_power.ln(),
-            trial_log_gamma: task.ds.params.gamma_power.ln(),
             gamma_critic: cfg.learn_gamma.then(|| {
                 Critic::new(
                     0,
@@ -162,171 +116,52 @@ impl<'a> Learner<'a> {
                     vec![1.0 / (cfg.gamma_sigma * cfg.gamma_sigma)],
                 )
             }),
-        };
-        b.modulation_into(&learner.theta, &mut learner.m1);
-        learner.m.copy_from_slice(&learner.m1);
-        Ok(learner)
+            helpers: None,
+        })
     }
 
-    fn rollout(&mut self, mode: Mode, command: Command, record: Record) {
-        let u = match command {
-            Command::Noisy => &self.r_cmd,
-            Command::Means => &self.m,
-        };
-        let traj = match record {
-            Record::Trial => &mut self.traj,
-            Record::Test => &mut self.test_traj,
-        };
-        if self.gamma_critic.is_some() {
-            self.ds.params.gamma_power = gamma_power_of(match command {
-                Command::Noisy => self.trial_log_gamma,
-                Command::Means => self.log_gamma,
-            });
+    /// The same learner with `lanes` rollout engines (1 to [`MAX_LANES`]):
+    /// [`Self::run`] then runs the next jobs of its loop side by side, its
+    /// own lane on the calling thread and the others on helper threads of
+    /// `pool` (None: the pool it runs in) where they are free. The result
+    /// does not depend on the lanes: a trial run ahead of an update of the
+    /// means is dropped and run again after it.
+    pub fn with_lanes(
+        mut self,
+        lanes: usize,
+        pool: Option<Arc<ThreadPool>>,
+    ) -> Result<Self, Error> {
+        if !(1..=MAX_LANES).contains(&lanes) {
+            return Err(invalid(format!(
+                "a learner takes 1 to {MAX_LANES} lanes, got {lanes}"
+            )));
         }
-        self.ds.rollout_into(
-            self.task.reach(u, mode),
-            &mut self.scene,
-            &mut self.ws,
-            traj,
-        );
-    }
-
-    /// The task's reward of `command` as recorded in `record`.
-    fn reward(&mut self, command: Command, record: Record) -> f64 {
-        let u = match command {
-            Command::Noisy => &self.r_cmd,
-            Command::Means => &self.m,
-        };
-        let traj = match record {
-            Record::Trial => &self.traj,
-            Record::Test => &self.test_traj,
-        };
-        self.task.reward(u, &self.m1, traj, &mut self.scene)
-    }
-
-    /// The success test with the current means (recorded as `Test`; with
-    /// `settle`, its tail to rest in `test_tail`).
-    fn success_test(&mut self) -> bool {
-        let mode = match self.cfg.mode {
-            LearnMode::DsRl => Mode::Ds,
-            LearnMode::Rl => Mode::Modulation,
-        };
-        self.rollout(mode, Command::Means, Record::Test);
-        self.test_tail.clear();
-        if self.cfg.settle {
-            let (n, s) = (self.test_traj.len(), self.test_traj.dof);
-            let v = &self.test_traj.velocities[(n - 1) * s..n * s];
-            self.task.ds.settle_into(
-                self.test_traj.last(),
-                v,
-                &self.task.goal,
-                REST_SPEED,
-                self.task.ds.max_settle_steps(),
-                &mut self.scene,
-                &mut self.ws,
-                &mut self.test_tail,
-            );
+        let first = &self.lanes[0];
+        let (noise, m1) = (first.noise.clone(), first.m.clone());
+        while self.lanes.len() < lanes {
+            let lane = Lane::new(self.task, self.cfg, noise.clone(), &m1)?;
+            self.lanes.push(lane);
         }
-        let end = last_state(&self.test_traj, &self.test_tail);
-        let close = euclidean(end, &self.task.goal) < self.cfg.success_distance;
-        close
-            && (!self.task.reward.uses_forbidden()
-                || self.scene.forbidden_states(&self.test_traj)
-                    + self.scene.forbidden_states(&self.test_tail)
-                    == 0)
-            && self.hand_reached()
-            && self.clear()
+        self.lanes.truncate(lanes);
+        self.helpers = pool;
+        Ok(self)
     }
 
-    /// The optional hand-tolerance test of the tested path's end (settled
-    /// with `settle`).
-    fn hand_reached(&mut self) -> bool {
-        let Some(tol) = self.cfg.hand_tolerance else {
-            return true;
-        };
-        let end = self
-            .scene
-            .hand_point(last_state(&self.test_traj, &self.test_tail));
-        match (end, self.goal_hand) {
-            (Some(end), Some(goal)) => (end - goal).norm() <= tol,
-            _ => true, // refused in `new` when there is no robot
-        }
+    /// Sets the means' modulation and `ln p` in `lane` from the learner's.
+    fn set_means(&self, lane: &mut Lane) {
+        self.task.basis.modulation_into(&self.theta, &mut lane.m);
+        lane.log_gamma = self.log_gamma;
     }
 
-    /// The optional clearance test of the tested path and its tail: no
-    /// blocked step and at least `clearance` from every obstacle.
-    fn clear(&mut self) -> bool {
-        let Some(c) = self.cfg.clearance else {
-            return true;
-        };
-        self.test_traj.blocked_steps() + self.test_tail.blocked_steps() == 0
-            && self.scene.clearance(&self.test_traj) >= c
-            && self.scene.clearance(&self.test_tail) >= c
-    }
-
-    /// The noise-free reward of the current means: the modulation-only
-    /// rollout of `m` scored by eq 16/33 (the paper's r_q(xi^s) of its
-    /// convergence criterion). Call right after [`Self::success_test`]: in
-    /// `rl` mode that test already rolled this trajectory out.
-    /// Also returns the dynamical system's distance to the goal with the
-    /// means (the DS test), recorded at every evaluation.
-    fn evaluate(&mut self) -> (f64, f64) {
-        let goal = &self.task.goal;
-        let (r, ds) = match self.cfg.mode {
-            LearnMode::Rl => {
-                let r = self.reward(Command::Means, Record::Test);
-                self.rollout(Mode::Ds, Command::Means, Record::Trial);
-                (r, self.traj.final_distance(goal))
-            }
-            LearnMode::DsRl => {
-                let ds = self.test_traj.final_distance(goal);
-                self.rollout(Mode::Modulation, Command::Means, Record::Trial);
-                (self.reward(Command::Means, Record::Trial), ds)
-            }
-        };
-        (self.with_ds_term(r, ds), ds)
-    }
-
-    /// `r` with the dynamical-system term of distance `ds` (when weighted).
-    fn with_ds_term(&self, r: f64, ds: f64) -> f64 {
-        let w = self.cfg.ds_weight();
-        if w > 0.0 {
-            r - w * self.task.reward.distance_weight() * ds
-        } else {
-            r
-        }
-    }
-
-    /// Draws this trial's noise and noisy command from `normal`, rolls it
-    /// out, and returns its reward, with each critic's basis vector filled.
-    fn noisy_trial(&mut self, mut normal: impl FnMut() -> f64) -> f64 {
+    /// The critics' basis vectors from a trial's noise score and gamma normal.
+    fn fill_bases(&mut self, score: &[f64], gamma_z: f64) {
         let b = &*self.task.basis;
-        self.noise.draw(b, &self.m, &mut self.r_cmd, &mut normal);
-        if let Some(cr) = &mut self.gamma_critic {
-            // drawn after the means' normals: without it the streams are as they were
-            let z = normal();
-            let sigma = self.cfg.gamma_sigma;
-            self.trial_log_gamma = self.log_gamma + sigma * z;
-            cr.set_basis(&[z / sigma]); // the score of N(ln p, sigma^2) in ln p
-        }
-        let r = self.score_command();
+        let kind = self.cfg.exploration;
         for cr in &mut self.critics {
-            cr.fill_basis(&self.noise, b, self.cfg.gamma_d);
+            cr.fill_basis(kind, score, b, self.cfg.gamma_d);
         }
-        r
-    }
-
-    /// A trial's reward of the command in `r_cmd`: its modulation-only
-    /// rollout scored by the task, with the dynamical-system term.
-    fn score_command(&mut self) -> f64 {
-        self.rollout(Mode::Modulation, Command::Noisy, Record::Trial);
-        let r = self.reward(Command::Noisy, Record::Trial);
-        if self.cfg.ds_weight() > 0.0 {
-            // the success test rolls its own path into the test record later
-            self.rollout(Mode::Ds, Command::Noisy, Record::Test);
-            self.with_ds_term(r, self.test_traj.final_distance(&self.task.goal))
-        } else {
-            r
+        if let Some(cr) = &mut self.gamma_critic {
+            cr.set_basis(&[gamma_z / self.cfg.gamma_sigma]); // the score of N(ln p, sigma^2) in ln p
         }
     }
 
@@ -335,17 +170,20 @@ impl<'a> Learner<'a> {
     /// of exploration `theta - means` scores exactly this. What a
     /// black-box optimiser's sample costs.
     pub fn score(&mut self, theta: &[f64]) -> f64 {
-        self.task.basis.modulation_into(theta, &mut self.r_cmd);
-        self.score_command()
+        let lane = &mut self.lanes[0];
+        self.task.basis.modulation_into(theta, &mut lane.r_cmd);
+        lane.score_command()
     }
 
     /// Takes `theta` as the means and runs the success test and the
     /// noise-free evaluation: (success, reward, DS test distance).
     pub fn test(&mut self, theta: &[f64]) -> (bool, f64, f64) {
         self.theta.copy_from_slice(theta);
-        self.task.basis.modulation_into(&self.theta, &mut self.m);
-        let success = self.success_test();
-        let (r, ds) = self.evaluate();
+        let mut lanes = std::mem::take(&mut self.lanes);
+        self.set_means(&mut lanes[0]);
+        let success = lanes[0].success_test();
+        let (r, ds) = lanes[0].evaluate();
+        self.lanes = lanes;
         (success, r, ds)
     }
 
@@ -412,23 +250,27 @@ impl<'a> Learner<'a> {
     /// step exploration) with the demonstrated means: the noisy command, its
     /// reward and each critic's basis vector. For checking against a reference.
     pub fn probe_trial(&mut self, normals: &[f64]) -> Result<Probe, Error> {
-        if normals.len() != self.noise.n_normals() {
+        if normals.len() != self.lanes[0].noise.n_normals() {
             return Err(invalid(format!(
                 "normals must have {} values, got {}",
-                self.noise.n_normals(),
+                self.lanes[0].noise.n_normals(),
                 normals.len()
             )));
         }
         let mut it = normals.iter();
-        let r = self.noisy_trial(|| *it.next().unwrap_or(&0.0));
-        Ok((
-            self.r_cmd.clone(),
+        let mut lanes = std::mem::take(&mut self.lanes);
+        let r = lanes[0].noisy_trial(|| *it.next().unwrap_or(&0.0));
+        self.fill_bases(&lanes[0].noise.score, lanes[0].gamma_z);
+        let probe = (
+            lanes[0].r_cmd.clone(),
             r,
             self.critics
                 .iter()
                 .map(|c| c.basis_vector().to_vec())
                 .collect(),
-        ))
+        );
+        self.lanes = lanes;
+        Ok(probe)
     }
 }
 
@@ -455,13 +297,4 @@ fn check_memory(groups: &[(usize, usize)], s: usize, h: usize) -> Result<(), Err
         )));
     }
     Ok(())
-}
-
-/// A tested path's last state: its settled tail's, when it has one.
-fn last_state<'a>(path: &'a Trajectory, tail: &'a Trajectory) -> &'a [f64] {
-    if tail.is_empty() {
-        path.last()
-    } else {
-        tail.last()
-    }
 }

@@ -26,7 +26,7 @@ pub use config::{
 };
 pub use evaluation::score_many;
 pub use exploration::trial_seed;
-pub use learner::{learn, race_key, Learner, Probe, RunRecord};
+pub use learner::{learn, race_key, Learner, Probe, RunRecord, MAX_LANES};
 pub use result::LearningResult;
 pub use task::{Reward, Task, TaskScene, DEFAULT_CONTACT_WEIGHT, MAX_WEIGHT};
 

@@ -1,7 +1,6 @@
 //! Bindings of the learner: its configuration, the task, one learner's run
 //! and its typed result.
 
-use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::Arc;
 
 use numpy::{
@@ -14,6 +13,7 @@ use pyo3::prelude::*;
 use super::ds::PyDynamicalSystem;
 use super::robot::{PyRobot, PyScene};
 use super::{choice, matrix, slice, to_py};
+use crate::batch::{self, Job};
 use crate::collision::Scene;
 use crate::ds::Trajectory;
 use crate::nac::{
@@ -407,28 +407,26 @@ impl PyLearningResult {
     }
 }
 
-/// Runs one learner with the GIL released.
+/// Runs one learner with the GIL released, on the calling thread with the
+/// other threads of a pool of `threads` (None: one a core) as its lanes.
 #[pyfunction]
-#[pyo3(signature = (task, config, seed, learner))]
+#[pyo3(signature = (task, config, seed, learner, threads = None))]
 pub(crate) fn learn(
     py: Python<'_>,
     task: &PyTask,
     config: &PyNacConfig,
     seed: u64,
     learner: u64,
+    threads: Option<usize>,
 ) -> PyResult<PyLearningResult> {
-    let (t, c) = (task.inner.clone(), config.inner.clone());
+    let job = Job {
+        task: task.inner.clone(),
+        config: config.inner.clone(),
+        seed,
+        learner,
+    };
     let result = py
-        .detach(move || {
-            nac::learn(
-                &t,
-                &c,
-                seed,
-                learner,
-                &AtomicU64::new(0),
-                &AtomicBool::new(false),
-            )
-        })
+        .detach(move || batch::learn_alone(&job, threads))
         .map_err(to_py)?
         .ok_or_else(|| PyValueError::new_err("the learner stopped before its end"))?;
     Ok(PyLearningResult::new(result, &task.inner.basis))

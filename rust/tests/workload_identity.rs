@@ -21,16 +21,20 @@ fn digest(values: &[f64]) -> u64 {
     })
 }
 
-#[test]
-fn the_trials_workload_is_bit_identical() {
-    let f = fixture::fixture();
-    let task = fixture::box_task(&f);
-    let cfg = NacConfig {
+fn workload_config() -> NacConfig {
+    NacConfig {
         success_distance: 1e-9,
         max_trials: 1001,
         sigma_min: Some(0.0),
         ..NacConfig::default()
-    };
+    }
+}
+
+#[test]
+fn the_trials_workload_is_bit_identical() {
+    let f = fixture::fixture();
+    let task = fixture::box_task(&f);
+    let cfg = workload_config();
     let result = Learner::new(&task, &cfg)
         .unwrap()
         .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false), None)
@@ -50,6 +54,37 @@ fn the_trials_workload_is_bit_identical() {
     );
     assert_eq!(traj.blocked_steps(), 65);
     assert_eq!(digest(&traj.positions), POSITIONS);
+}
+
+#[test]
+fn the_trials_workload_learns_the_same_on_any_lanes_and_threads() {
+    // 180 updates in 1001 trials: most rounds of two or more lanes hold a
+    // trial run ahead of an update, which must be dropped and run again.
+    let f = fixture::fixture();
+    let task = fixture::box_task(&f);
+    let cfg = workload_config();
+    for (lanes, threads) in [(2, 2), (3, 2), (4, 2), (2, 1)] {
+        let pool = reachrl::batch::pool(Some(threads)).unwrap();
+        let progress = AtomicU64::new(0);
+        let result = pool
+            .install(|| {
+                Learner::new(&task, &cfg)
+                    .unwrap()
+                    .with_lanes(lanes, None)
+                    .unwrap()
+                    .run(3, 0, &progress, &AtomicBool::new(false), None)
+            })
+            .expect("nothing cancels it");
+        let what = format!("{lanes} lanes on {threads} threads");
+        assert_eq!((result.trials, result.updates), (1001, 180), "{what}");
+        assert_eq!(digest(&result.means), MEANS, "{what}");
+        assert_eq!(digest(&result.rewards), REWARDS, "{what}");
+        assert_eq!(
+            progress.into_inner(),
+            1001,
+            "{what}: every trial counted once"
+        );
+    }
 }
 
 const MEANS: u64 = 9_722_816_447_366_571_105;
