@@ -11,9 +11,11 @@ and a post on the path (the robot-grade defaults of task files,
   can no longer be the first to succeed (fewest trials, ties to the lowest
   index: the answer does not depend on timing).
 
-    python benches/clear_path.py [--seeds 20] [--threads 2] [--around]
+    python benches/clear_path.py [--seeds 20] [--threads 2] [--idle 0.2] [--around]
 
-Prints a markdown table for docs/benchmarks.md. ``--around`` times instead
+``--idle`` sleeps that many seconds before each call, as a user's single
+call finds the machine (idle cores wake slowly on a VM). Prints a markdown
+table for docs/benchmarks.md. ``--around`` times instead
 what a call costs around its trials, on the box task: ``learn`` and races of
 one and two with ``max_trials=2``, median of 40 calls each.
 """
@@ -53,6 +55,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--idle", type=float, default=0.0, help="seconds idle before each call")
     ap.add_argument("--around", action="store_true", help="time a call around its trials (max_trials=2)")
     args = ap.parse_args()
     if args.around:
@@ -70,6 +73,7 @@ def main() -> None:
         for label, race, threads in calls:
             walls, trials, outside, updates, per_rollout, solved = [], [], [], [], [], 0
             for seed in range(args.seeds):
+                time.sleep(args.idle)
                 t0 = time.perf_counter()
                 r = reachrl.learn(task, config, seed=seed, race=race, threads=threads)
                 walls.append(time.perf_counter() - t0)
@@ -88,7 +92,8 @@ def main() -> None:
                 flush=True,
             )
     print()
-    print(f"{platform.processor() or platform.machine()}, {args.threads} threads, {args.seeds} seeds")
+    machine = platform.processor() or platform.machine()
+    print(f"{machine}, {args.threads} threads, {args.seeds} seeds, {args.idle:g} s idle before each call")
     print("| task | call | median wall | median wall less the answer's own | median trials of the answer | solved |")
     print("|---|---|---|---|---|---|")
     for name, label, wall, outside, trials, solved in rows:

@@ -13,11 +13,14 @@
 //!
 //! A piece lasts one rollout (tens of microseconds to milliseconds), too
 //! short to hand to a sleeping thread: a parked rayon worker took from tens
-//! of microseconds to 1.8 ms to wake on the project's VM (`cargo bench
-//! --bench pool_wake`). So each helper spins on the pipeline for as long as
+//! of microseconds to 1.9 ms to wake on the project's VM (`cargo bench
+//! --bench pool_wake`). So each helper stays on the pipeline for as long as
 //! the learner runs, and the learner's own thread takes pieces too: it
 //! never waits for a thread to wake, and with one thread, or busy workers,
-//! it runs them all itself. Which lane runs a piece changes no result: a
+//! it runs them all itself. Both wait for a piece by yielding their core,
+//! not by spinning: a woken helper may land on the learner's own core, and
+//! spinning there it took half of it (a box-task learn after 0.2 s idle
+//! took 1.5x its time on one thread). Which lane runs a piece changes no result: a
 //! rollout's verdicts depend on its own path alone (`Obstruction::begin_rollout`).
 
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
@@ -269,7 +272,7 @@ impl<'a> Pipeline<'a> {
                 panic!("a helper of the learner's lanes panicked");
             }
             if !self.work(0) {
-                std::hint::spin_loop();
+                std::thread::yield_now();
             }
         }
         Some((piece, lock(&self.finished[slot])))
@@ -296,7 +299,7 @@ impl<'a> Pipeline<'a> {
         let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             while !self.stop.load(Ordering::Acquire) {
                 if !self.work(i) {
-                    std::hint::spin_loop();
+                    std::thread::yield_now();
                 }
             }
         }));
