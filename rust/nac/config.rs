@@ -251,9 +251,19 @@ impl NacConfig {
                 return Err(invalid(format!("{name} must be at least 1, got 0")));
             }
         }
+        // A race's key and the lanes' pieces number trials in 32 bits.
+        if self.max_trials > MAX_TRIALS {
+            return Err(invalid(format!(
+                "max_trials must be at most {MAX_TRIALS}, got {}",
+                self.max_trials
+            )));
+        }
         Ok(())
     }
 }
+
+/// The most trials a learner may run (2^31 - 1, as Python's `NACConfig` bounds it).
+pub const MAX_TRIALS: usize = i32::MAX as usize;
 
 #[cfg(test)]
 mod tests {
@@ -306,6 +316,10 @@ mod tests {
             },
             NacConfig {
                 max_trials: 0,
+                ..ok.clone()
+            },
+            NacConfig {
+                max_trials: MAX_TRIALS + 1,
                 ..ok.clone()
             },
         ] {

@@ -28,14 +28,16 @@ mod run;
 pub use lanes::MAX_LANES;
 pub use run::{learn, race_key, RunRecord};
 
+use std::sync::Arc;
+
+use rayon::ThreadPool;
+
 use super::config::{CriticKind, NacConfig, StepRule};
 use super::critic::Critic;
 use super::exploration::ExplorationNoise;
 use super::task::Task;
 use crate::error::{invalid, Error};
 use lane::Lane;
-use rayon::ThreadPool;
-use std::sync::Arc;
 
 /// One probed trial: the noisy command (N x s), its reward, each critic's basis vector.
 pub type Probe = (Vec<f64>, f64, Vec<Vec<f64>>);
