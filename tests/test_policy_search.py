@@ -99,6 +99,13 @@ def test_bad_settings_are_refused(toy):
         toy._core(NACConfig()).score_many(NACConfig()._core(), np.zeros((2, 1, 3)))
 
 
+def test_threads_for_a_black_box_method_are_named_not_silently_dropped(toy):
+    # the method scores its generations on the core's pool; threads is the NAC's
+    with pytest.warns(UserWarning, match="threads applies to the NAC's learners; pibb scores"):
+        res = learn(toy, NACConfig(mode="rl", max_trials=20), method="pibb", threads=2)
+    assert res.trials == 20
+
+
 def test_the_methods_stop_as_the_nac_does(toy):
     for method in BLACK_BOX:
         res = learn(toy, NACConfig(mode="rl", max_trials=50, success_distance=1e-9), seed=0, method=method)

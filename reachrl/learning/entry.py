@@ -58,7 +58,9 @@ def learn(
     A NAC learner also runs its next trials ahead on the threads a race
     leaves free (one learner: all but its own, up to four lanes), as if
     the means did not move; a trial run ahead of an update is dropped and
-    run again, so the result is the same on any number of threads.
+    run again, so the result is the same on any number of threads. The
+    black-box methods score each generation on the core's pool and warn
+    that ``threads`` is not theirs.
 
     Returns
     -------
@@ -80,6 +82,12 @@ def learn(
             raise ValueError(f"a race numbers its learners below 2**32; learner {learner} + race {race} is beyond")
         return nac.race(task, config, seed, list(range(learner, learner + race)), threads)
     if method != "nac":
+        if threads is not None:
+            warnings.warn(
+                f"threads applies to the NAC's learners; {method} scores each generation on the core's pool "
+                "(all cores, or RAYON_NUM_THREADS)",
+                stacklevel=2,
+            )
         return policy_search.search(task, config, method, settings, seed, learner)
     if settings is not None:
         raise ValueError("settings are for the black-box methods; the NAC's are its NACConfig")
