@@ -235,6 +235,10 @@ impl Batch {
 /// Pools are kept per process: a child forked from this one (a process
 /// pool's worker) inherits them without their threads, and starts its own.
 pub fn pool(threads: Option<usize>) -> Result<Arc<ThreadPool>, Error> {
+    if threads == Some(0) {
+        // rayon would read 0 as its default count
+        return Err(invalid("threads must be at least 1 (None: one a core)"));
+    }
     /// The process the pools were started in, and the pools by thread count.
     struct Pools(u32, Vec<(Option<usize>, Arc<ThreadPool>)>);
     static POOLS: Mutex<Pools> = Mutex::new(Pools(0, Vec::new()));
@@ -377,6 +381,17 @@ mod tests {
             assert_eq!(won.rewards, alone[expected].rewards);
             assert_eq!(won.means, alone[expected].means);
         }
+    }
+
+    #[test]
+    fn zero_threads_is_an_error_not_all_cores() {
+        let err = pool(Some(0)).expect_err("refused");
+        assert!(
+            err.to_string().contains("threads must be at least 1"),
+            "{err}"
+        );
+        let job = jobs().remove(0);
+        assert!(learn_alone(&job, Some(0)).is_err());
     }
 
     #[test]

@@ -32,17 +32,7 @@ pub(super) enum Record {
     Test,
 }
 
-/// A piece of work of the learner's loop, run on one lane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Job {
-    /// The success test of the current means, and with `evaluate` their
-    /// noise-free evaluation.
-    Test { evaluate: bool },
-    /// A noisy trial whose normals come from a generator seeded with `seed`.
-    Trial { seed: u64 },
-}
-
-/// What a [`Job`] found.
+/// What a piece of the learner's loop found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Outcome {
     /// The success test's verdict and, if asked, the evaluation's reward and
@@ -130,18 +120,20 @@ impl<'a> Lane<'a> {
         self.ds.params.gamma_power
     }
 
-    /// Runs `job` with the means set in this lane.
-    pub(super) fn run(&mut self, job: Job) -> Outcome {
-        match job {
-            Job::Test { evaluate } => Outcome::Tested {
-                success: self.success_test(),
-                evaluation: evaluate.then(|| self.evaluate()),
-            },
-            Job::Trial { seed } => {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                Outcome::Scored(self.noisy_trial(|| rng.sample(StandardNormal)))
-            }
+    /// The success test of the means set in this lane, and with
+    /// `evaluate` their noise-free evaluation.
+    pub(super) fn test(&mut self, evaluate: bool) -> Outcome {
+        Outcome::Tested {
+            success: self.success_test(),
+            evaluation: evaluate.then(|| self.evaluate()),
         }
+    }
+
+    /// A noisy trial around the means set in this lane, its normals drawn
+    /// from a generator seeded with `seed`.
+    pub(super) fn trial(&mut self, seed: u64) -> Outcome {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        Outcome::Scored(self.noisy_trial(|| rng.sample(StandardNormal)))
     }
 
     pub(super) fn rollout(&mut self, mode: Mode, command: Command, record: Record) {

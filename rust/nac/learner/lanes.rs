@@ -28,7 +28,7 @@ use std::sync::{Mutex, MutexGuard, RwLock};
 
 use rayon::{Scope, ThreadPool};
 
-use super::lane::{Job, Lane, Outcome};
+use super::lane::{Lane, Outcome};
 use crate::ds::Trajectory;
 use crate::nac::exploration::trial_seed;
 
@@ -217,13 +217,10 @@ impl<'a> Pipeline<'a> {
             }
             (e, j, p, w)
         };
-        let job = match piece {
-            Next::Test { evaluate, .. } => Job::Test { evaluate },
-            Next::Trial(t) => Job::Trial {
-                seed: trial_seed(self.seed, self.learner, t as u64),
-            },
+        let outcome = match piece {
+            Next::Test { evaluate, .. } => w.lane.test(evaluate),
+            Next::Trial(t) => w.lane.trial(trial_seed(self.seed, self.learner, t as u64)),
         };
-        let outcome = w.lane.run(job);
         let slot = index as usize % self.finished.len();
         let done = key(epoch, index) + 1;
         let mut f = lock(&self.finished[slot]);
