@@ -239,6 +239,9 @@ def test_a_mesh_arm_learns_the_same_on_any_threads():
         np.testing.assert_array_equal(r.ds_trajectory.positions, one.ds_trajectory.positions)
     [many] = reachrl.learn_many(task, config, runs=1, seed=1, threads=1, progress=False)
     np.testing.assert_array_equal(many.rewards, one.rewards)
+    # the path's clearance skips states a bound proves farther: still the least of them all
+    for path, clearance in ((one.ds_trajectory, one.ds_clearance), (one.modulation_trajectory, one.modulation_clearance)):
+        assert clearance == np.min(task.robot.distance(path.positions, task.scene))
 
 
 def test_the_whole_panda_is_tested_fingers_included_as_pybullet_says():

@@ -50,6 +50,11 @@ impl LinkShape {
     }
 }
 
+/// How much farther than the least distance so far a bound must put a
+/// state for [`Arm::path_distance`] to skip it (metres): far above the
+/// rounding of forward kinematics and of the distance queries.
+const DISTANCE_SLACK: f64 = 1e-6;
+
 /// An arm's kinematic chain with its links' collision shapes.
 pub struct Arm {
     pub chain: Chain,
@@ -60,6 +65,11 @@ pub struct Arm {
     /// Shapes of the links fixed to the base: they never move, so a scene
     /// they do not touch at the start they never touch; only reported.
     base_shapes: Vec<LinkShape>,
+    /// Per joint, a bound on how far any point of a moving shape moves per
+    /// unit of the joint's motion ([`core_reach`] of the corners of each
+    /// shape's box): the arm's distance to an obstacle changes by at most
+    /// `sum_d reach_d |dq_d|`.
+    pub(crate) distance_reach: Vec<f64>,
 }
 
 /// A link's collision shape, for drawing it.
@@ -107,11 +117,32 @@ impl Arm {
                 }
             }
         }
+        let mut distance_reach = vec![0.0; chain.dof()];
+        for ls in &shapes {
+            // a point's motion is affine in the point, so its largest is at a
+            // corner of any box around the shape
+            let b = ls.shape.aabb(&Isometry3::identity());
+            let corners: Vec<Point3<f64>> = (0..8)
+                .map(|c| {
+                    let pick = |bit: usize, lo: f64, hi: f64| if c & bit == 0 { lo } else { hi };
+                    Point3::new(
+                        pick(1, b.mins.x, b.maxs.x),
+                        pick(2, b.mins.y, b.maxs.y),
+                        pick(4, b.mins.z, b.maxs.z),
+                    )
+                })
+                .collect();
+            let reach = core_reach(&chain, ls.link, &ls.local, &corners);
+            for (r, c) in distance_reach.iter_mut().zip(reach) {
+                *r = f64::max(*r, c);
+            }
+        }
         Ok(Self {
             chain,
             shapes,
             self_pairs: Vec::new(),
             base_shapes,
+            distance_reach,
         })
     }
 
@@ -275,6 +306,40 @@ impl Arm {
             for ob in &scene.obstacles {
                 best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
             }
+        }
+        best
+    }
+
+    /// The smallest link-obstacle distance along a path of configurations:
+    /// the least of [`Self::distance`] over them, without computing those
+    /// the last one computed proves farther. From state `k`'s distance
+    /// `d_k`, state `n` lies at least `d_k - sum_d reach_d |q_n,d - q_k,d|`
+    /// away; where that exceeds the least distance so far by more than
+    /// [`DISTANCE_SLACK`], state `n` cannot lower it. `poses` is a buffer.
+    pub(crate) fn path_distance<'q>(
+        &self,
+        path: impl Iterator<Item = &'q [f64]>,
+        poses: &mut [Isometry3<f64>],
+        scene: &Scene,
+    ) -> f64 {
+        let mut best = f64::INFINITY;
+        let mut anchor: Option<(&[f64], f64)> = None;
+        for q in path {
+            if let Some((qk, dk)) = anchor {
+                let moved: f64 = q
+                    .iter()
+                    .zip(qk)
+                    .zip(&self.distance_reach)
+                    .map(|((a, b), r)| r * (a - b).abs())
+                    .sum();
+                if dk - moved > best + DISTANCE_SLACK {
+                    continue;
+                }
+            }
+            self.chain.link_poses_into(q, poses);
+            let d = self.distance_at(poses, scene);
+            best = best.min(d);
+            anchor = Some((q, d));
         }
         best
     }

@@ -71,12 +71,12 @@ impl ArmInScene<'_> {
         self.scene
     }
 
-    /// The arm's clearance at `q`: its smallest distance to an obstacle
-    /// (0 in contact, infinity without obstacles); the buffer is reused.
-    pub fn clearance(&mut self, q: &[f64]) -> f64 {
+    /// The arm's clearance along a trajectory: its smallest distance to an
+    /// obstacle over the states (infinity without obstacles).
+    pub fn path_clearance(&mut self, traj: &crate::ds::Trajectory) -> f64 {
         self.full_q.clear();
-        self.arm.chain.link_poses_into(q, &mut self.poses);
-        self.arm.distance_at(&self.poses, self.scene)
+        let states = (0..traj.len()).map(|n| traj.position(n));
+        self.arm.path_distance(states, &mut self.poses, self.scene)
     }
 }
 

@@ -286,4 +286,67 @@ mod tests {
             "{err}"
         );
     }
+
+    #[test]
+    fn a_path_distance_is_the_least_of_its_states_distances() {
+        use rand::{RngExt, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+        let arm = arm();
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (lo, hi) = (arm.chain.lower.clone(), arm.chain.upper.clone());
+        let mut poses = vec![nalgebra::Isometry3::identity(); arm.chain.links.len()];
+        let mut tight = false;
+        for trial in 0..60 {
+            // cubes around the arm's reach, some close enough to touch
+            let scene = Scene::new(
+                &(0..3)
+                    .map(|_| {
+                        let c = [
+                            rng.random_range(-0.15..0.25),
+                            rng.random_range(-0.3..0.1),
+                            rng.random_range(-0.2..0.2),
+                        ];
+                        cube(c, rng.random_range(0.01..0.05))
+                    })
+                    .collect::<Vec<_>>(),
+                &[],
+            )
+            .unwrap();
+            let mut q: Vec<f64> = (0..4).map(|d| rng.random_range(lo[d]..hi[d])).collect();
+            let mut path = Vec::new();
+            for _ in 0..150 {
+                for d in 0..4 {
+                    let step = rng.random_range(-0.03..0.03) * (1.0 + trial as f64 / 20.0);
+                    q[d] = (q[d] + step).clamp(lo[d], hi[d]);
+                }
+                path.push(q.clone());
+            }
+            let each: Vec<f64> = path
+                .iter()
+                .map(|q| arm.distance(q, &scene).unwrap())
+                .collect();
+            let least = each.iter().copied().fold(f64::INFINITY, f64::min);
+            let got = arm.path_distance(path.iter().map(|q| &q[..]), &mut poses, &scene);
+            assert_eq!(got.to_bits(), least.to_bits(), "path {trial}");
+            // the bound the skips rest on: no state is nearer than a
+            // computed one less its joints' reach times their motion
+            for _ in 0..200 {
+                let (a, b) = (
+                    rng.random_range(0..path.len()),
+                    rng.random_range(0..path.len()),
+                );
+                let moved: f64 = (0..4)
+                    .map(|d| arm.distance_reach[d] * (path[a][d] - path[b][d]).abs())
+                    .sum();
+                if each[a].is_finite() && each[a] > 0.0 {
+                    assert!(
+                        each[b] >= each[a] - moved - 1e-12,
+                        "path {trial}: {a} -> {b}"
+                    );
+                    tight |= each[b] < each[a] - 0.5 * moved;
+                }
+            }
+        }
+        assert!(tight, "the bound was never within a factor 2 of a change");
+    }
 }

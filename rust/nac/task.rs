@@ -229,9 +229,7 @@ impl TaskScene<'_> {
     pub fn clearance(&mut self, traj: &Trajectory) -> f64 {
         match self {
             TaskScene::Free(_) => f64::INFINITY,
-            TaskScene::Arm(a) => (0..traj.len())
-                .map(|n| a.clearance(traj.position(n)))
-                .fold(f64::INFINITY, f64::min),
+            TaskScene::Arm(a) => a.path_clearance(traj),
         }
     }
 
