@@ -121,17 +121,7 @@ impl Arm {
         for ls in &shapes {
             // a point's motion is affine in the point, so its largest is at a
             // corner of any box around the shape
-            let b = ls.shape.aabb(&Isometry3::identity());
-            let corners: Vec<Point3<f64>> = (0..8)
-                .map(|c| {
-                    let pick = |bit: usize, lo: f64, hi: f64| if c & bit == 0 { lo } else { hi };
-                    Point3::new(
-                        pick(1, b.mins.x, b.maxs.x),
-                        pick(2, b.mins.y, b.maxs.y),
-                        pick(4, b.mins.z, b.maxs.z),
-                    )
-                })
-                .collect();
+            let corners = ls.shape.aabb(&Isometry3::identity()).vertices();
             let reach = core_reach(&chain, ls.link, &ls.local, &corners);
             for (r, c) in distance_reach.iter_mut().zip(reach) {
                 *r = f64::max(*r, c);
