@@ -351,14 +351,17 @@ mod tests {
     fn a_race_winner_under_the_convergence_stop_learns_on_to_its_stop() {
         let with_stop = |stop| {
             let mut jobs = jobs();
+            // the reward pinned: each stop has its own default DS weight
             let cfg = Arc::new(NacConfig {
                 stop,
+                ds_weight: Some(1.0),
                 ..(*jobs[0].config).clone()
             });
             jobs.iter_mut().for_each(|j| j.config = cfg.clone());
             jobs
         };
-        // Up to its first success a learner runs the same trials under either stop.
+        // Up to its first success a learner runs the same trials under either stop
+        // (with the same reward).
         let first = run(with_stop(Stop::Distance), 1);
         let key = |r: &LearningResult, i: usize| crate::nac::race_key(r.trials, i as u64);
         let expected = (0..first.len()).min_by_key(|&i| key(&first[i], i)).unwrap();

@@ -56,7 +56,7 @@ def test_same_seeds_same_results_whatever_threads_and_splits(blocked_reach):
         np.testing.assert_array_equal(a.rewards, d.rewards)
         np.testing.assert_array_equal(a.means, b.means)
         assert a.trials == b.trials == c.trials == d.trials
-    assert len({r.trials for r in one}) > 1  # different seeds, different runs
+    assert len({r.rewards.tobytes() for r in one}) == 4  # different seeds, different runs
 
 
 def test_results_stream_to_the_callback_as_learners_finish(blocked_reach):

@@ -221,10 +221,10 @@ def test_a_learner_runs_its_trials_ahead_on_spare_threads_and_learns_the_same(bl
     # on more threads than learners, each learner's next trials run ahead on
     # the spare ones (dropped and run again when an update moves the means)
     for config in (NACConfig(max_trials=400), NACConfig(max_trials=300, stop="convergence")):
-        one = learn(blocked_reach, config, seed=5, learner=3, threads=1)
+        one = learn(blocked_reach, config, seed=5, learner=6, threads=1)
         assert one.updates > 1
         for threads in (2, 3, 5):
-            r = learn(blocked_reach, config, seed=5, learner=3, threads=threads)
+            r = learn(blocked_reach, config, seed=5, learner=6, threads=threads)
             assert (r.trials, r.updates, r.success) == (one.trials, one.updates, one.success)
             np.testing.assert_array_equal(r.rewards, one.rewards)
             np.testing.assert_array_equal(r.means, one.means)

@@ -3,12 +3,12 @@
 //! Obstacles block the arm's links; forbidden volumes (the chess task) are
 //! tested on the hand point only and never block.
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3, Translation3};
 use parry3d_f64::bounding_volume::Aabb;
 
 use super::shapes::ParryShape;
 use crate::error::{invalid, Error};
-use crate::kinematics::Primitive;
+use crate::kinematics::{from_rpy, Primitive};
 
 /// A primitive placed in the world, with its bounding box.
 pub(crate) struct Placed {
@@ -56,7 +56,7 @@ impl Body {
             shape,
             pose: Isometry3::from_parts(
                 Translation3::from(center),
-                UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+                from_rpy(rpy[0], rpy[1], rpy[2]),
             ),
         })
     }

@@ -22,7 +22,7 @@ pub fn gamma(t: f64, duration: f64, power: f64) -> f64 {
     if power == QUADRATIC {
         r * r // eq 11 exactly, as it always was computed
     } else {
-        r.powf(power)
+        libm::pow(r, power)
     }
 }
 

@@ -26,7 +26,7 @@ pub fn joint_limit_factor(q: f64, qmin: f64, qmax: f64) -> f64 {
 pub(crate) fn limit_factor_of(x: f64) -> f64 {
     // artanh(x) = ln((1 + x) / (1 - x)) / 2: one ln, cheaper than libm's atanh;
     // its rounding near x = 0 vanishes in the tenth power.
-    let a = 0.5 * ((1.0 + x) / (1.0 - x)).ln();
+    let a = 0.5 * libm::log((1.0 + x) / (1.0 - x));
     let a2 = a * a;
     let a4 = a2 * a2;
     1.0 - a4 * a4 * a2

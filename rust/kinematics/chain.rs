@@ -1,8 +1,9 @@
 //! A serial kinematic chain: forward kinematics of every link and the hand
 //! point's position Jacobian.
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use super::rotation::about_unit_axis;
 use crate::error::{check_vector, Error};
 
 /// The kind of a joint on the chain.
@@ -79,11 +80,8 @@ impl ChainJoint {
             JointKind::Prismatic => {
                 Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
             }
-            // `axis` is a unit vector (normalised at load), so one sin_cos of q/2 suffices.
-            _ => Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.axis), q),
-            ),
+            // `axis` is a unit vector (normalised at load)
+            _ => Isometry3::from_parts(Translation3::identity(), about_unit_axis(&self.axis, q)),
         }
     }
 }

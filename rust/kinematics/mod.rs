@@ -10,6 +10,7 @@ mod chain;
 mod ik;
 mod mesh;
 mod pose_ik;
+mod rotation;
 mod urdf;
 
 pub use chain::{
@@ -18,6 +19,7 @@ pub use chain::{
 };
 pub use ik::{IkOptions, IkResult, PostureOptions};
 pub use pose_ik::{PoseIkResult, PoseOptions};
+pub use rotation::{about_unit_axis, from_rpy, scaled_axis};
 pub use urdf::ChainSpec;
 
 /// The HOAP-3 right arm of the paper's experiments, shipped in the crate.

@@ -7,6 +7,7 @@ use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 
 use super::chain::{Chain, JointKind};
 use super::ik::IkOptions;
+use super::rotation::scaled_axis;
 use crate::error::{check_vector, invalid, Error};
 
 /// Options of [`Chain::ik_pose`].
@@ -138,7 +139,7 @@ impl Chain {
         self.link_poses_into(q, poses);
         let hand = self.hand_pose_from(poses);
         let dp = target.translation.vector - hand.translation.vector;
-        let dr: Vector3<f64> = (target.rotation * hand.rotation.inverse()).scaled_axis() * w;
+        let dr: Vector3<f64> = scaled_axis(&(target.rotation * hand.rotation.inverse())) * w;
         Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
     }
 

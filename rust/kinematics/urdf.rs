@@ -3,13 +3,14 @@
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use super::chain::MIN_SIZE;
 use super::chain::{
     AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision, Primitive,
 };
 use super::mesh;
+use super::rotation::from_rpy;
 use crate::error::{invalid, Error};
 
 /// How a chain is cut out of a URDF tree.
@@ -43,7 +44,7 @@ fn pose(origin: &urdf_rs::Pose, what: &str) -> Result<Isometry3<f64>, Error> {
     }
     Ok(Isometry3::from_parts(
         Translation3::new(xyz[0], xyz[1], xyz[2]),
-        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+        from_rpy(rpy[0], rpy[1], rpy[2]),
     ))
 }
 

@@ -68,7 +68,7 @@ fn angle(a: &[f64], b: &[f64]) -> f64 {
     if na == 0.0 || nb == 0.0 {
         return f64::INFINITY;
     }
-    (dot / (na.sqrt() * nb.sqrt())).clamp(-1.0, 1.0).acos()
+    libm::acos((dot / (na.sqrt() * nb.sqrt())).clamp(-1.0, 1.0))
 }
 
 /// One critic: LSTD-Q statistics and the window of recent gradients.

@@ -108,7 +108,7 @@ impl<'a> Learner<'a> {
             theta: b.mu.clone(),
             critics,
             scratch_l: vec![0.0; pmax * pmax],
-            log_gamma: task.ds.params.gamma_power.ln(),
+            log_gamma: libm::log(task.ds.params.gamma_power),
             gamma_critic: cfg.learn_gamma.then(|| {
                 Critic::new(
                     0,
@@ -234,8 +234,8 @@ impl<'a> Learner<'a> {
                 if cr.settled(h, epsilon) {
                     let scale = self.step_scale(&cr);
                     let (lo, hi) = crate::ds::POWER_RANGE;
-                    self.log_gamma =
-                        (self.log_gamma + scale * cr.gradient()[0]).clamp(lo.ln(), hi.ln());
+                    self.log_gamma = (self.log_gamma + scale * cr.gradient()[0])
+                        .clamp(libm::log(lo), libm::log(hi));
                     cr.updates += 1;
                     cr.forget(self.cfg.beta_f);
                     moved = true;

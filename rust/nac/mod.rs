@@ -16,6 +16,7 @@ mod critic;
 mod evaluation;
 mod exploration;
 mod learner;
+mod normals;
 mod result;
 mod task;
 

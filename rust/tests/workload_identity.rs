@@ -39,7 +39,7 @@ fn the_trials_workload_is_bit_identical() {
         .unwrap()
         .run(3, 0, &AtomicU64::new(0), &AtomicBool::new(false), None)
         .expect("nothing cancels it");
-    assert_eq!((result.trials, result.updates), (1001, 180));
+    assert_eq!((result.trials, result.updates), (1001, 181));
     assert_eq!(digest(&result.means), MEANS);
     assert_eq!(digest(&result.rewards), REWARDS);
 
@@ -76,7 +76,7 @@ fn the_trials_workload_learns_the_same_on_any_lanes_and_threads() {
             })
             .expect("nothing cancels it");
         let what = format!("{lanes} lanes on {threads} threads");
-        assert_eq!((result.trials, result.updates), (1001, 180), "{what}");
+        assert_eq!((result.trials, result.updates), (1001, 181), "{what}");
         assert_eq!(digest(&result.means), MEANS, "{what}");
         assert_eq!(digest(&result.rewards), REWARDS, "{what}");
         assert_eq!(
@@ -87,6 +87,6 @@ fn the_trials_workload_learns_the_same_on_any_lanes_and_threads() {
     }
 }
 
-const MEANS: u64 = 9_722_816_447_366_571_105;
-const REWARDS: u64 = 8_773_720_891_928_136_780;
+const MEANS: u64 = 3_167_527_606_056_702_816;
+const REWARDS: u64 = 9_481_019_157_084_579_387;
 const POSITIONS: u64 = 11_253_504_628_487_604_162;

@@ -4,14 +4,14 @@
 //! when it runs trials ahead on helper threads (`lanes`).
 
 use nalgebra::Vector3;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 
 use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED};
 use crate::error::Error;
 use crate::nac::config::{LearnMode, NacConfig};
 use crate::nac::exploration::ExplorationNoise;
+use crate::nac::normals::Normals;
 use crate::nac::task::{Task, TaskScene};
 
 /// Which command a rollout executes.
@@ -77,7 +77,7 @@ pub(super) struct Lane<'a> {
 /// The exponent of gamma for `ln p`, within the family's range.
 fn gamma_power_of(log_p: f64) -> f64 {
     let (lo, hi) = crate::ds::POWER_RANGE;
-    log_p.exp().clamp(lo, hi)
+    libm::exp(log_p).clamp(lo, hi)
 }
 
 impl<'a> Lane<'a> {
@@ -94,7 +94,7 @@ impl<'a> Lane<'a> {
         // start sets up (the self pairs touching there) holds for its rollouts.
         scene.check_start(&task.start)?;
         let goal_hand = scene.hand_point(&task.goal);
-        let log_gamma = task.ds.params.gamma_power.ln();
+        let log_gamma = libm::log(task.ds.params.gamma_power);
         Ok(Self {
             task,
             cfg,
@@ -132,8 +132,8 @@ impl<'a> Lane<'a> {
     /// A noisy trial around the means set in this lane, its normals drawn
     /// from a generator seeded with `seed`.
     pub(super) fn trial(&mut self, seed: u64) -> Outcome {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        Outcome::Scored(self.noisy_trial(|| rng.sample(StandardNormal)))
+        let mut normals = Normals::new(ChaCha8Rng::seed_from_u64(seed));
+        Outcome::Scored(self.noisy_trial(|| normals.sample()))
     }
 
     pub(super) fn rollout(&mut self, mode: Mode, command: Command, record: Record) {
