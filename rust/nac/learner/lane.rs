@@ -74,10 +74,17 @@ pub(super) struct Lane<'a> {
     ds: DynamicalSystem,
 }
 
-/// The exponent of gamma for `ln p`, within the family's range.
+/// The exponent of gamma for `ln p`, within the family's range; at a
+/// bound of `ln p`, the bound itself (`exp(ln 16)` rounds to 15.999999999999998).
 fn gamma_power_of(log_p: f64) -> f64 {
     let (lo, hi) = crate::ds::POWER_RANGE;
-    libm::exp(log_p).clamp(lo, hi)
+    if log_p >= libm::log(hi) {
+        hi
+    } else if log_p <= libm::log(lo) {
+        lo
+    } else {
+        libm::exp(log_p).clamp(lo, hi)
+    }
 }
 
 impl<'a> Lane<'a> {
@@ -301,5 +308,22 @@ fn last_state<'a>(path: &'a Trajectory, tail: &'a Trajectory) -> &'a [f64] {
         path.last()
     } else {
         tail.last()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gamma_power_of;
+    use crate::ds::POWER_RANGE;
+
+    /// A learned exponent clamped at a bound is the bound, exactly.
+    #[test]
+    fn the_exponent_at_a_bound_is_the_bound() {
+        let (lo, hi) = POWER_RANGE;
+        assert_eq!(gamma_power_of(libm::log(hi)), hi);
+        assert_eq!(gamma_power_of(libm::log(lo)), lo);
+        assert_eq!(gamma_power_of(40.0), hi);
+        assert_eq!(gamma_power_of(-40.0), lo);
+        assert!((gamma_power_of(libm::log(2.0)) - 2.0).abs() < 1e-15);
     }
 }
