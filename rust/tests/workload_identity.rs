@@ -58,7 +58,7 @@ fn the_trials_workload_is_bit_identical() {
 
 #[test]
 fn the_trials_workload_learns_the_same_on_any_lanes_and_threads() {
-    // 180 updates in 1001 trials: most rounds of two or more lanes hold a
+    // 181 updates in 1001 trials: most rounds of two or more lanes hold a
     // trial run ahead of an update, which must be dropped and run again.
     let f = fixture::fixture();
     let task = fixture::box_task(&f);
