@@ -37,7 +37,7 @@ def test_every_golden_record_is_checked():
 
 def test_the_stored_tasks_are_the_fitted_ones_to_blas_rounding():
     """The stored tables are what the pipeline fits on this machine, up to
-    the rounding of BLAS kernels (measured across OpenBLAS kernels: 2.7e-14
+    the rounding of BLAS kernels (measured across OpenBLAS kernels: 6.3e-14
     at most, docs/results/reproducibility.json); the start, goal, scene and
     system constants do not pass through BLAS and are equal exactly."""
     stored, fitted = stored_tasks(), fitted_tasks()
@@ -59,9 +59,9 @@ def test_the_committed_experiments_learn_as_well(experiment):
     """The committed experiment's learners, run again from the pipeline:
     the same statistics within what another CPU's rounding can move.
 
-    One ulp in a fitted mean can change one chaotic learner's trial count
-    (measured: 1 of 22 learners of Fig 9's start 23 under another OpenBLAS
-    kernel, its total moving from 31 308 to 31 361 or 32 082). So success and
+    One ulp in a fitted mean can change a chaotic learner's trial count
+    (measured: 6 and 5 of 22 learners of Fig 9's start 23 under two other
+    OpenBLAS kernels, its total moving from 43 527 to 45 090 or 42 321). So success and
     first-trial counts may differ by one learner, and the mean trial count by
     two standard errors of the committed runs (a learner worse in earnest,
     every trial count up by a third, fails at Fig 9's and Fig 15's starts)."""
