@@ -2,9 +2,9 @@
 //! arctangent.
 //!
 //! nalgebra's constructors call the platform's libm, and glibc chooses its
-//! `sincos`, `atan2`, `log` and `exp` by CPU features at run time: without
-//! FMA they round differently in about 1 call of 1 500 (docs/design.md,
-//! "The same bits on any machine"). The `libm` crate is portable Rust with
+//! `sincos`, `atan2`, `log` and `exp` by CPU features at run time, and
+//! without FMA they round some results differently (docs/design.md, "The
+//! same bits on any machine", has the counts). The `libm` crate is portable Rust with
 //! no such choice, so a pose has the same bits on every machine. These are
 //! nalgebra's formulas with its functions.
 
