@@ -97,16 +97,16 @@ pub fn basis(f: &Fixture) -> ModulationBasis {
             .components
             .iter()
             .map(|(p, m, cov)| {
-                p.ln()
+                libm::log(*p)
                     - 0.5
-                        * ((2.0 * std::f64::consts::PI * cov[0]).ln()
+                        * (libm::log(2.0 * std::f64::consts::PI * cov[0])
                             + (time - m[0]).powi(2) / cov[0])
             })
             .collect();
         let max = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let total: f64 = logs.iter().map(|l| (l - max).exp()).sum();
+        let total: f64 = logs.iter().map(|l| libm::exp(l - max)).sum();
         for (j, (_, m, cov)) in f.components.iter().enumerate() {
-            let hj = (logs[j] - max).exp() / total;
+            let hj = libm::exp(logs[j] - max) / total;
             h[t * k + j] = hj;
             for a in 0..s {
                 c[(t * k + j) * s + a] = cov[(1 + a) * d] / cov[0] * (time - m[0]);

@@ -160,6 +160,8 @@ impl MeshHull {
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use nalgebra::{Translation3, UnitQuaternion};
     use parry3d_f64::query;

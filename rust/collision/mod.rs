@@ -19,6 +19,8 @@ pub use scene::{Body, Scene};
 pub use shapes::hull_triangles;
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use nalgebra::Vector3;
 

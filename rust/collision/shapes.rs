@@ -561,6 +561,8 @@ pub(crate) fn separation(
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use nalgebra::{Translation3, UnitQuaternion};
     use rand::{RngExt, SeedableRng};

@@ -461,6 +461,8 @@ impl DynamicalSystem {
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

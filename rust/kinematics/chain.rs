@@ -342,6 +342,8 @@ impl Chain {
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 pub(crate) mod tests {
     use crate::kinematics::{ChainSpec, HOAP3_URDF};
 

@@ -238,6 +238,8 @@ impl Chain {
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use crate::kinematics::{ChainSpec, HOAP3_URDF};

@@ -44,6 +44,8 @@ pub fn scaled_axis(r: &UnitQuaternion<f64>) -> Vector3<f64> {
 }
 
 #[cfg(test)]
+// tests build inputs and references with the platform's functions
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};

@@ -87,6 +87,6 @@ fn the_trials_workload_learns_the_same_on_any_lanes_and_threads() {
     }
 }
 
-const MEANS: u64 = 3_167_527_606_056_702_816;
-const REWARDS: u64 = 9_481_019_157_084_579_387;
+const MEANS: u64 = 14_645_170_899_552_816_788;
+const REWARDS: u64 = 4_115_821_412_635_101_703;
 const POSITIONS: u64 = 11_253_504_628_487_604_162;
