@@ -93,7 +93,7 @@ fn measure(name: &str, arm: &Arm, goal_fraction: f64) -> Option<f64> {
         })
     };
     if arm.in_collision(&start, &blocked_scene).unwrap() {
-        println!("{name:34} start touches the box; not measured");
+        println!("{name:38} start touches the box; not measured");
         return None;
     }
     let free = run(&empty);
@@ -107,13 +107,17 @@ fn measure(name: &str, arm: &Arm, goal_fraction: f64) -> Option<f64> {
         f64::NAN
     };
     println!(
-        "{name:34} {s} joints  free rollout {:7.1} us  blocked rollout {:7.1} us  ({n_blocked:3} of {} steps blocked)  {per_blocked:6.2} us a blocked step",
+        "{name:38} {s} joints  free rollout {:7.1} us  blocked rollout {:7.1} us  ({n_blocked:3} of {} steps blocked)  {per_blocked:6.2} us a blocked step",
         free * 1e6,
         blocked * 1e6,
         ds.n_samples() - 1
     );
     per_blocked.is_finite().then_some(per_blocked)
 }
+
+/// The reaches of the 6- and 7-joint arms: start and goal `0.3 fraction`
+/// rad either side of each joint's mid-range.
+const GOAL_FRACTIONS: [f64; 5] = [0.9, 0.95, 1.0, 1.05, 1.1];
 
 /// `cargo bench --bench joints [-- NAME]` measures the arms whose name
 /// contains NAME (all without); `JOINTS_REPS` sets the rollouts a batch
@@ -141,19 +145,33 @@ fn main() {
     ] {
         let text = std::fs::read_to_string(format!("{data}/{file}")).unwrap();
         let meshes = format!("{name} (meshes)");
-        let with_meshes = wanted(&meshes).then(|| {
-            let chain = Chain::from_urdf_file(&format!("{data}/{file}"), &spec).unwrap();
-            measure(&meshes, &Arm::new(chain).unwrap(), 1.0)
-        });
         let capsules = format!("{name} (6 cm capsules)");
-        let with_capsules = wanted(&capsules).then(|| {
-            let chain = Chain::from_urdf_str(&with_capsules(&text), &spec).unwrap();
-            measure(&capsules, &Arm::new(chain).unwrap(), 1.0)
-        });
-        if let (Some(Some(m)), Some(Some(c))) = (with_meshes, with_capsules) {
+        if !(wanted(&meshes) || wanted(&capsules)) {
+            continue;
+        }
+        let mesh_arm =
+            Arm::new(Chain::from_urdf_file(&format!("{data}/{file}"), &spec).unwrap()).unwrap();
+        let capsule_arm =
+            Arm::new(Chain::from_urdf_str(&with_capsules(&text), &spec).unwrap()).unwrap();
+        // A sliding path's cost depends on where it meets the box: several
+        // reaches, each from a start and goal moved with the fraction.
+        let (mut m_sum, mut c_sum) = (0.0, 0.0);
+        for fraction in GOAL_FRACTIONS {
+            let m = measure(&format!("{meshes}, reach {fraction}"), &mesh_arm, fraction);
+            let c = measure(
+                &format!("{capsules}, reach {fraction}"),
+                &capsule_arm,
+                fraction,
+            );
+            if let (Some(m), Some(c)) = (m, c) {
+                (m_sum, c_sum) = (m_sum + m, c_sum + c);
+            }
+        }
+        if c_sum > 0.0 {
             ratios.push(format!(
-                "{name}: a blocked step with meshes {:.2}x the capsules' (target at most 3x)",
-                m / c
+                "{name}: a blocked step with meshes {:.2}x the capsules' over the {} reaches (target at most 3x)",
+                m_sum / c_sum,
+                GOAL_FRACTIONS.len()
             ));
         }
     }
