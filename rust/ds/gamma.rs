@@ -6,6 +6,26 @@ pub const QUADRATIC: f64 = 2.0;
 /// is a step at one end of the movement rather than a hand-over.
 pub const POWER_RANGE: (f64, f64) = (0.25, 16.0);
 
+/// [`POWER_RANGE`] in `ln p`, where a learned exponent is explored and stepped.
+pub fn log_power_range() -> (f64, f64) {
+    let (lo, hi) = POWER_RANGE;
+    (libm::log(lo), libm::log(hi))
+}
+
+/// The exponent for `ln p`, within [`POWER_RANGE`]; at a bound of `ln p`,
+/// the bound itself (`exp(ln 16)` rounds to 15.999999999999998).
+pub fn power_of_log(log_p: f64) -> f64 {
+    let (lo, hi) = POWER_RANGE;
+    let (log_lo, log_hi) = log_power_range();
+    if log_p >= log_hi {
+        hi
+    } else if log_p <= log_lo {
+        lo
+    } else {
+        libm::exp(log_p).clamp(lo, hi)
+    }
+}
+
 /// Weight of the modulation at time `t` of a movement of duration `T`:
 ///
 /// ```text
@@ -29,6 +49,18 @@ pub fn gamma(t: f64, duration: f64, power: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A learned exponent clamped at a bound is the bound, exactly.
+    #[test]
+    fn the_exponent_at_a_bound_is_the_bound() {
+        let (lo, hi) = POWER_RANGE;
+        let (log_lo, log_hi) = log_power_range();
+        assert_eq!(power_of_log(log_hi), hi);
+        assert_eq!(power_of_log(log_lo), lo);
+        assert_eq!(power_of_log(40.0), hi);
+        assert_eq!(power_of_log(-40.0), lo);
+        assert!((power_of_log(libm::log(2.0)) - 2.0).abs() < 1e-15);
+    }
 
     #[test]
     fn gamma_is_one_at_start_and_zero_at_end() {

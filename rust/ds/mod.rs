@@ -18,7 +18,7 @@ mod settle;
 mod trajectory;
 
 pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
-pub use gamma::{gamma, POWER_RANGE, QUADRATIC};
+pub use gamma::{gamma, log_power_range, power_of_log, POWER_RANGE, QUADRATIC};
 pub use limits::{joint_limit_factor, JointLimits};
 pub use motion::MotionLimits;
 pub use settle::{MAX_SETTLE_TIME, REST_SPEED};

@@ -233,9 +233,8 @@ impl<'a> Learner<'a> {
             if cr.observe(r, &mut self.scratch_l) {
                 if cr.settled(h, epsilon) {
                     let scale = self.step_scale(&cr);
-                    let (lo, hi) = crate::ds::POWER_RANGE;
-                    self.log_gamma = (self.log_gamma + scale * cr.gradient()[0])
-                        .clamp(libm::log(lo), libm::log(hi));
+                    let (lo, hi) = crate::ds::log_power_range();
+                    self.log_gamma = (self.log_gamma + scale * cr.gradient()[0]).clamp(lo, hi);
                     cr.updates += 1;
                     cr.forget(self.cfg.beta_f);
                     moved = true;

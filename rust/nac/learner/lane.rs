@@ -7,7 +7,9 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::ds::{euclidean, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED};
+use crate::ds::{
+    euclidean, power_of_log, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED,
+};
 use crate::error::Error;
 use crate::nac::config::{LearnMode, NacConfig};
 use crate::nac::exploration::ExplorationNoise;
@@ -72,19 +74,6 @@ pub(super) struct Lane<'a> {
     /// The lane's own copy of the task's system, whose gamma exponent it
     /// sets per rollout when the learner learns gamma.
     ds: DynamicalSystem,
-}
-
-/// The exponent of gamma for `ln p`, within the family's range; at a
-/// bound of `ln p`, the bound itself (`exp(ln 16)` rounds to 15.999999999999998).
-fn gamma_power_of(log_p: f64) -> f64 {
-    let (lo, hi) = crate::ds::POWER_RANGE;
-    if log_p >= libm::log(hi) {
-        hi
-    } else if log_p <= libm::log(lo) {
-        lo
-    } else {
-        libm::exp(log_p).clamp(lo, hi)
-    }
 }
 
 impl<'a> Lane<'a> {
@@ -153,7 +142,7 @@ impl<'a> Lane<'a> {
             Record::Test => &mut self.test_traj,
         };
         if self.cfg.learn_gamma {
-            self.ds.params.gamma_power = gamma_power_of(match command {
+            self.ds.params.gamma_power = power_of_log(match command {
                 Command::Noisy => self.trial_log_gamma,
                 Command::Means => self.log_gamma,
             });
@@ -308,22 +297,5 @@ fn last_state<'a>(path: &'a Trajectory, tail: &'a Trajectory) -> &'a [f64] {
         path.last()
     } else {
         tail.last()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::gamma_power_of;
-    use crate::ds::POWER_RANGE;
-
-    /// A learned exponent clamped at a bound is the bound, exactly.
-    #[test]
-    fn the_exponent_at_a_bound_is_the_bound() {
-        let (lo, hi) = POWER_RANGE;
-        assert_eq!(gamma_power_of(libm::log(hi)), hi);
-        assert_eq!(gamma_power_of(libm::log(lo)), lo);
-        assert_eq!(gamma_power_of(40.0), hi);
-        assert_eq!(gamma_power_of(-40.0), lo);
-        assert!((gamma_power_of(libm::log(2.0)) - 2.0).abs() < 1e-15);
     }
 }
