@@ -195,11 +195,12 @@ impl ExplorationNoise {
         r_cmd.copy_from_slice(m);
         match self.kind {
             Exploration::Episode => {
-                for t in 0..n {
-                    for j in 0..k {
-                        let hj = basis.h[t * k + j];
-                        for i in 0..s {
-                            r_cmd[t * s + i] += hj * self.eps[j * s + i];
+                // row by row, component by component: the sums' order of eq 15
+                let rows = r_cmd.chunks_exact_mut(s).zip(basis.h.chunks_exact(k));
+                for (row, h) in rows.take(n) {
+                    for (&hj, eps) in h.iter().zip(self.eps.chunks_exact(s)) {
+                        for (r, &e) in row.iter_mut().zip(eps) {
+                            *r += hj * e;
                         }
                     }
                 }
