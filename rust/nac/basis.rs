@@ -66,14 +66,15 @@ impl ModulationBasis {
     /// written into `out` (N x s).
     pub fn modulation_into(&self, theta: &[f64], out: &mut [f64]) {
         let (k, s) = (self.k, self.s);
-        for n in 0..self.n {
-            let row = &mut out[n * s..(n + 1) * s];
+        debug_assert!(theta.len() == k * s && out.len() == self.n * s);
+        // row by row, component by component, in chunks (no index checked in the loop)
+        let rows = out.chunks_exact_mut(s).zip(self.h.chunks_exact(k));
+        for ((row, h), c) in rows.zip(self.c.chunks_exact(k * s)).take(self.n) {
             row.iter_mut().for_each(|x| *x = 0.0);
-            for j in 0..k {
-                let hj = self.h[n * k + j];
-                let c = &self.c[(n * k + j) * s..(n * k + j + 1) * s];
-                for i in 0..s {
-                    row[i] += hj * (theta[j * s + i] + c[i]);
+            let parts = h.iter().zip(theta.chunks_exact(s)).zip(c.chunks_exact(s));
+            for ((&hj, theta_j), c_j) in parts {
+                for ((r, &t), &cj) in row.iter_mut().zip(theta_j).zip(c_j) {
+                    *r += hj * (t + cj);
                 }
             }
         }
