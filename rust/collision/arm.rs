@@ -290,11 +290,33 @@ impl Arm {
 
     /// The smallest link-obstacle distance given the link poses.
     pub(crate) fn distance_at(&self, poses: &[Isometry3<f64>], scene: &Scene) -> f64 {
+        self.distance_below(poses, scene, f64::INFINITY)
+    }
+
+    /// [`Self::distance_at`] where only a distance up to `below` need be
+    /// exact: a pair whose bounding boxes lie farther apart than the least
+    /// distance so far, and than `below`, by more than [`DISTANCE_SLACK`]
+    /// counts as the boxes' gap, a lower bound of its distance, without its
+    /// exact query. The result is at most the distance at `poses`, and
+    /// equal to it where that is at most `below` (the nearest pair's gap is
+    /// never above its distance, so it is always queried).
+    fn distance_below(&self, poses: &[Isometry3<f64>], scene: &Scene, below: f64) -> f64 {
         let mut best = f64::INFINITY;
         for ls in &self.shapes {
             let pose = ls.placed(&poses[ls.link]);
+            let mut aabb = None;
             for ob in &scene.obstacles {
-                best = best.min(separation(&pose, &ls.shape, &ob.pose, &ob.shape));
+                let cutoff = best.min(below);
+                let gap = match cutoff.is_finite() {
+                    true => box_gap(aabb.get_or_insert_with(|| ls.shape.aabb(&pose)), &ob.aabb),
+                    false => 0.0, // the first pair: nothing to compare a bound with
+                };
+                let d = if gap > cutoff + DISTANCE_SLACK {
+                    gap
+                } else {
+                    separation(&pose, &ls.shape, &ob.pose, &ob.shape)
+                };
+                best = best.min(d);
             }
         }
         best
@@ -327,7 +349,9 @@ impl Arm {
                 }
             }
             self.chain.link_poses_into(q, poses);
-            let d = self.distance_at(poses, scene);
+            // exact where it can lower `best`, a lower bound elsewhere: both
+            // serve as the anchor's distance
+            let d = self.distance_below(poses, scene, best);
             best = best.min(d);
             anchor = Some((q, d));
         }
@@ -381,6 +405,18 @@ impl Arm {
         let hand = self.chain.fk(q)?.translation.vector;
         Ok(scene.in_forbidden(&Point3::from(hand)))
     }
+}
+
+/// The distance between two axis-aligned boxes (0 where they overlap): at
+/// most that of any two shapes they contain.
+fn box_gap(a: &Aabb, b: &Aabb) -> f64 {
+    let sq: f64 = (0..3)
+        .map(|i| {
+            let out = (a.mins[i] - b.maxs[i]).max(b.mins[i] - a.maxs[i]).max(0.0);
+            out * out
+        })
+        .sum();
+    sq.sqrt()
 }
 
 /// The cheap bounds before a pair's exact test: false when the shape's
