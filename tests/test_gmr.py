@@ -107,6 +107,32 @@ def test_em_recovers_known_means_and_is_reproducible():
         np.testing.assert_array_equal(model.means, again.means)
 
 
+def test_em_holds_blas_and_openmp_to_one_thread_while_it_runs(monkeypatch):
+    """OpenBLAS's threads spin for a while after a call they share, taking the
+    core a learner started next would use: EM keeps them out, and leaves the
+    thread counts as it found them."""
+    from sklearn.mixture import GaussianMixture
+    from threadpoolctl import threadpool_info
+
+    seen = []
+    fit = GaussianMixture.fit
+
+    def watched(self, X, y=None):
+        seen.append({(i["internal_api"], i["filepath"]): i["num_threads"] for i in threadpool_info()})
+        return fit(self, X, y)
+
+    monkeypatch.setattr(GaussianMixture, "fit", watched)
+    before = {(i["internal_api"], i["filepath"]): i["num_threads"] for i in threadpool_info()}
+    X = np.column_stack([np.linspace(0, 1, 300), np.sin(np.linspace(0, 3, 300))])
+    for init in ["time-bins", "kmeans"]:
+        GMR(n_components=3, init=init).fit(X)
+    assert len(seen) == 2 and all(seen)
+    assert any(api in {"openblas", "mkl", "blis"} for api, _ in seen[0])
+    assert all(n == 1 for counts in seen for n in counts.values()), seen
+    after = {(i["internal_api"], i["filepath"]): i["num_threads"] for i in threadpool_info()}
+    assert after == before
+
+
 def test_bic_selects_the_true_number_of_components():
     rng = np.random.default_rng(1)
     centers = np.array([[0.0, 0.0], [1.0, 2.0], [2.0, -2.0], [3.0, 1.0]])

@@ -10,9 +10,11 @@ the Rust core: the modulation is linear in the means the learner adapts,
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import os
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -158,11 +160,12 @@ class GMR:
         from sklearn.mixture import GaussianMixture
 
         if self.init == "time-bins":
-            weights, means, precisions = self._time_bins(X)
+            with _one_thread():
+                weights, means, precisions = self._time_bins(X)
             gm = GaussianMixture(weights_init=weights, means_init=means, precisions_init=precisions, **kw)
         else:
             gm = GaussianMixture(init_params="kmeans", **kw)
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _one_thread():
             warnings.simplefilter("ignore", ConvergenceWarning)
             try:
                 gm.fit(X)
@@ -364,3 +367,24 @@ def _logsumexp(a: Float) -> Float:
     top = np.where(np.isfinite(top), top, 0.0)
     out: Float = top + np.log(np.sum(np.exp(a - top), axis=1, keepdims=True))
     return out
+
+
+@functools.cache
+def _controller() -> Any:
+    """threadpoolctl's view of the loaded BLAS and OpenMP libraries, taken
+    once (a scan costs ~3 ms; a limit through it, ~0.05 ms)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+@contextlib.contextmanager
+def _one_thread() -> Iterator[None]:
+    """BLAS and OpenMP held to one thread while EM runs. Its matrices have a
+    few columns and some hundred rows, which threads do not speed up, and
+    OpenBLAS's threads spin for about 0.1 s after each call they share: on
+    a machine of few cores they take the core that a learner started next
+    would run its lanes on (docs/benchmarks.md, "A task's fit leaves BLAS
+    threads spinning")."""
+    with _controller().limit(limits=1):
+        yield
