@@ -242,9 +242,6 @@ pub fn pool(threads: Option<usize>) -> Result<Arc<ThreadPool>, Error> {
     /// The process the pools were started in, and the pools by thread count.
     struct Pools(u32, Vec<(Option<usize>, Arc<ThreadPool>)>);
     static POOLS: Mutex<Pools> = Mutex::new(Pools(0, Vec::new()));
-    if threads == Some(0) {
-        return Err(invalid("threads must be at least 1"));
-    }
     let mut guard = POOLS.lock().unwrap_or_else(|p| p.into_inner());
     let Pools(owner, pools) = &mut *guard;
     if *owner != std::process::id() {
