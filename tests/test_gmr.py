@@ -131,6 +131,15 @@ def test_em_holds_blas_and_openmp_to_one_thread_while_it_runs(monkeypatch):
     assert all(n == 1 for counts in seen for n in counts.values()), seen
     after = {(i["internal_api"], i["filepath"]): i["num_threads"] for i in threadpool_info()}
     assert after == before
+    # fits in several threads at once: each held to one thread, and the
+    # counts restored after them
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda seed: GMR(n_components=3, random_state=seed).fit(X), range(8)))
+    assert len(seen) == 10 and all(n == 1 for counts in seen for n in counts.values()), seen
+    after = {(i["internal_api"], i["filepath"]): i["num_threads"] for i in threadpool_info()}
+    assert after == before
 
 
 def test_bic_selects_the_true_number_of_components():

@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
+import threading
 import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -159,13 +160,12 @@ class GMR:
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.mixture import GaussianMixture
 
-        if self.init == "time-bins":
-            with _one_thread():
-                weights, means, precisions = self._time_bins(X)
-            gm = GaussianMixture(weights_init=weights, means_init=means, precisions_init=precisions, **kw)
-        else:
-            gm = GaussianMixture(init_params="kmeans", **kw)
         with warnings.catch_warnings(), _one_thread():
+            if self.init == "time-bins":
+                weights, means, precisions = self._time_bins(X)
+                gm = GaussianMixture(weights_init=weights, means_init=means, precisions_init=precisions, **kw)
+            else:
+                gm = GaussianMixture(init_params="kmeans", **kw)
             warnings.simplefilter("ignore", ConvergenceWarning)
             try:
                 gm.fit(X)
@@ -384,7 +384,12 @@ def _one_thread() -> Iterator[None]:
     few columns and some hundred rows, which threads do not speed up, and
     OpenBLAS's threads spin for about 0.1 s after each call they share: on
     a machine of few cores they take the core that a learner started next
-    would run its lanes on (docs/benchmarks.md, "A task's fit leaves BLAS
-    threads spinning")."""
-    with _controller().limit(limits=1):
+    would run its lanes on (docs/benchmarks.md, "The learner's own loops, a
+    path's clearance, a fit's BLAS threads"). OpenBLAS's count is the
+    process's, and two limits at once would restore each other's: fits in
+    several threads take turns."""
+    with _one_fit_at_a_time, _controller().limit(limits=1):
         yield
+
+
+_one_fit_at_a_time = threading.Lock()
