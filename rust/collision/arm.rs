@@ -327,28 +327,38 @@ impl Arm {
     /// the last one computed proves farther. From state `k`'s distance
     /// `d_k`, state `n` lies at least `d_k - sum_d reach_d |q_n,d - q_k,d|`
     /// away; where that exceeds the least distance so far by more than
-    /// [`DISTANCE_SLACK`], state `n` cannot lower it. `poses` is a buffer.
+    /// [`DISTANCE_SLACK`], state `n` cannot lower it. `poses` is a buffer;
+    /// `each`, if given, sees every state's link poses (the hand path of a
+    /// result comes from the same forward kinematics).
     pub(crate) fn path_distance<'q>(
         &self,
         path: impl Iterator<Item = &'q [f64]>,
         poses: &mut [Isometry3<f64>],
         scene: &Scene,
+        mut each: Option<PosesVisitor<'_>>,
     ) -> f64 {
         let mut best = f64::INFINITY;
         let mut anchor: Option<(&[f64], f64)> = None;
         for q in path {
-            if let Some((qk, dk)) = anchor {
+            let farther = anchor.is_some_and(|(qk, dk)| {
                 let moved: f64 = q
                     .iter()
                     .zip(qk)
                     .zip(&self.distance_reach)
                     .map(|((a, b), r)| r * (a - b).abs())
                     .sum();
-                if dk - moved > best + DISTANCE_SLACK {
-                    continue;
-                }
+                dk - moved > best + DISTANCE_SLACK
+            });
+            if farther && each.is_none() {
+                continue;
             }
             self.chain.link_poses_into(q, poses);
+            if let Some(f) = each.as_mut() {
+                f(poses);
+            }
+            if farther {
+                continue;
+            }
             // exact where it can lower `best`, a lower bound elsewhere: both
             // serve as the anchor's distance
             let d = self.distance_below(poses, scene, best);
@@ -406,6 +416,9 @@ impl Arm {
         Ok(scene.in_forbidden(&Point3::from(hand)))
     }
 }
+
+/// What sees each state's link poses along a path ([`Arm::path_distance`]).
+pub(crate) type PosesVisitor<'f> = &'f mut dyn FnMut(&[Isometry3<f64>]);
 
 /// The distance between two axis-aligned boxes (0 where they overlap): at
 /// most that of any two shapes they contain.

@@ -76,7 +76,24 @@ impl ArmInScene<'_> {
     pub fn path_clearance(&mut self, traj: &crate::ds::Trajectory) -> f64 {
         self.full_q.clear();
         let states = (0..traj.len()).map(|n| traj.position(n));
-        self.arm.path_distance(states, &mut self.poses, self.scene)
+        self.arm
+            .path_distance(states, &mut self.poses, self.scene, None)
+    }
+
+    /// The hand points (N x 3, row-major) of a trajectory and its
+    /// clearance, from one forward kinematics a state.
+    pub fn hand_path_and_clearance(&mut self, traj: &crate::ds::Trajectory) -> (Vec<f64>, f64) {
+        self.full_q.clear();
+        let chain = &self.arm.chain;
+        let mut hand = Vec::with_capacity(3 * traj.len());
+        let mut record = |poses: &[Isometry3<f64>]| {
+            hand.extend_from_slice(chain.hand_pose_from(poses).translation.vector.as_slice());
+        };
+        let states = (0..traj.len()).map(|n| traj.position(n));
+        let clearance =
+            self.arm
+                .path_distance(states, &mut self.poses, self.scene, Some(&mut record));
+        (hand, clearance)
     }
 }
 

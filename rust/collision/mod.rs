@@ -328,7 +328,7 @@ mod tests {
                 .map(|q| arm.distance(q, &scene).unwrap())
                 .collect();
             let least = each.iter().copied().fold(f64::INFINITY, f64::min);
-            let got = arm.path_distance(path.iter().map(|q| &q[..]), &mut poses, &scene);
+            let got = arm.path_distance(path.iter().map(|q| &q[..]), &mut poses, &scene, None);
             assert_eq!(got.to_bits(), least.to_bits(), "path {trial}");
             // the bound the skips rest on: no state is nearer than a
             // computed one less its joints' reach times their motion

@@ -241,16 +241,12 @@ impl TaskScene<'_> {
         }
     }
 
-    /// The hand points (N x 3, row-major) of a trajectory; empty without a robot.
-    pub fn hand_path(&mut self, traj: &Trajectory) -> Vec<f64> {
+    /// The hand points (N x 3, row-major) of a trajectory and its
+    /// clearance: empty and infinity without a robot.
+    pub fn hand_path_and_clearance(&mut self, traj: &Trajectory) -> (Vec<f64>, f64) {
         match self {
-            TaskScene::Free(_) => Vec::new(),
-            TaskScene::Arm(a) => (0..traj.len())
-                .flat_map(|n| {
-                    let p: Vector3<f64> = a.hand(traj.position(n));
-                    [p.x, p.y, p.z]
-                })
-                .collect(),
+            TaskScene::Free(_) => (Vec::new(), f64::INFINITY),
+            TaskScene::Arm(a) => a.hand_path_and_clearance(traj),
         }
     }
 }

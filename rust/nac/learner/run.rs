@@ -216,10 +216,9 @@ impl<'a> Learner<'a> {
             lane.rollout(Mode::Modulation, Command::Means, Record::Test);
             (ds_trajectory, lane.test_traj.clone())
         };
-        let ds_hand = lane.scene.hand_path(&ds_trajectory);
-        let modulation_hand = lane.scene.hand_path(&modulation_trajectory);
-        let ds_clearance = lane.scene.clearance(&ds_trajectory);
-        let modulation_clearance = lane.scene.clearance(&modulation_trajectory);
+        let (ds_hand, ds_clearance) = lane.scene.hand_path_and_clearance(&ds_trajectory);
+        let (modulation_hand, modulation_clearance) =
+            lane.scene.hand_path_and_clearance(&modulation_trajectory);
         let goal = &self.task.goal;
         LearningResult {
             success,
