@@ -330,6 +330,19 @@ mod tests {
             let least = each.iter().copied().fold(f64::INFINITY, f64::min);
             let got = arm.path_distance(path.iter().map(|q| &q[..]), &mut poses, &scene, None);
             assert_eq!(got.to_bits(), least.to_bits(), "path {trial}");
+            // seeing every state's poses changes nothing, and they are the states'
+            let mut hands = Vec::new();
+            let mut record =
+                |p: &[nalgebra::Isometry3<f64>]| hands.push(arm.chain.hand_pose_from(p));
+            let seen = arm.path_distance(
+                path.iter().map(|q| &q[..]),
+                &mut poses,
+                &scene,
+                Some(&mut record),
+            );
+            assert_eq!(seen.to_bits(), least.to_bits(), "path {trial}");
+            let fk: Vec<_> = path.iter().map(|q| arm.chain.fk(q).unwrap()).collect();
+            assert_eq!(hands, fk, "path {trial}");
             // the bound the skips rest on: no state is nearer than a
             // computed one less its joints' reach times their motion
             for _ in 0..200 {
