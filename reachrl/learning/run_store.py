@@ -56,6 +56,12 @@ class RunStore:
             write_json(*self.marker)
         result.save(self.path(key))
 
+    @staticmethod
+    def record(result: LearningResult) -> Record:
+        """The record :meth:`load` reads back after :meth:`save` of ``result``
+        (the same arrays), without the round trip through the file."""
+        return {k: np.asarray(v) for k, v in result.to_arrays().items()}
+
     def load(self, key: str) -> dict[str, np.ndarray]:
         with np.load(self.path(key)) as z:
             return {k: z[k] for k in z.files}

@@ -59,10 +59,12 @@ def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str
     cluster of ``s.executor``), saving each as it finishes; return every
     job's stored result in order."""
     pending_all = [j for j in jobs if not store.has(j.key)]
+    # what this run learns is kept as it was saved, not read back
+    ran: dict[str, Record] = {}
     # one batch per learner kind (the black-box methods run outside the NAC's batch)
     for kind in dict.fromkeys((j.method, j.settings) for j in pending_all):
         pending = [j for j in pending_all if (j.method, j.settings) == kind]
-        learn_many(
+        results = learn_many(
             [j.task for j in pending],
             [j.config for j in pending],
             seed=s.seed,
@@ -75,7 +77,8 @@ def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str
             method=kind[0],  # type: ignore[arg-type]
             settings=kind[1],
         )
-    return [store.load(j.key) for j in jobs]
+        ran.update((j.key, RunStore.record(r)) for j, r in zip(pending, results, strict=True))
+    return [ran[j.key] if j.key in ran else store.load(j.key) for j in jobs]
 
 
 @dataclass(frozen=True)
