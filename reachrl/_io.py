@@ -102,6 +102,12 @@ def write_npz(path: str | os.PathLike[str], **arrays: Any) -> Path:
     return _atomic_write(Path(path), lambda fh: np.savez_compressed(fh, **arrays))
 
 
+def write_npz_uncompressed(path: str | os.PathLike[str], **arrays: Any) -> Path:
+    """Write arrays to an uncompressed ``.npz``, atomically: for arrays of
+    floats, which barely compress, written where time counts."""
+    return _atomic_write(Path(path), lambda fh: np.savez(fh, **arrays))
+
+
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Read a JSON file written by :func:`write_json`."""
     return json.loads(Path(path).read_text())
