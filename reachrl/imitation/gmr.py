@@ -378,6 +378,9 @@ def _controller() -> Any:
     return ThreadpoolController()
 
 
+_one_fit_at_a_time = threading.Lock()
+
+
 @contextlib.contextmanager
 def _one_thread() -> Iterator[None]:
     """BLAS and OpenMP held to one thread while EM runs. Its matrices have a
@@ -390,6 +393,3 @@ def _one_thread() -> Iterator[None]:
     several threads take turns."""
     with _one_fit_at_a_time, _controller().limit(limits=1):
         yield
-
-
-_one_fit_at_a_time = threading.Lock()

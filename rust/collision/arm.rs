@@ -307,9 +307,11 @@ impl Arm {
             let mut aabb = None;
             for ob in &scene.obstacles {
                 let cutoff = best.min(below);
-                let gap = match cutoff.is_finite() {
-                    true => box_gap(aabb.get_or_insert_with(|| ls.shape.aabb(&pose)), &ob.aabb),
-                    false => 0.0, // the first pair: nothing to compare a bound with
+                // (the first pair has nothing to compare a bound with)
+                let gap = if cutoff.is_finite() {
+                    box_gap(aabb.get_or_insert_with(|| ls.shape.aabb(&pose)), &ob.aabb)
+                } else {
+                    0.0
                 };
                 let d = if gap > cutoff + DISTANCE_SLACK {
                     gap

@@ -57,7 +57,7 @@ class Job:
 def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str) -> list[Record]:
     """Run the jobs whose results are not stored yet (here, or on the Dask
     cluster of ``s.executor``), saving each as it finishes; return every
-    job's stored result in order."""
+    job's result, as stored, in order."""
     pending_all = [j for j in jobs if not store.has(j.key)]
     # what this run learns is kept as it was saved, not read back
     ran: dict[str, Record] = {}
