@@ -422,16 +422,11 @@ impl Arm {
 /// What sees each state's link poses along a path ([`Arm::path_distance`]).
 pub(crate) type PosesVisitor<'f> = &'f mut dyn FnMut(&[Isometry3<f64>]);
 
-/// The distance between two axis-aligned boxes (0 where they overlap): at
-/// most that of any two shapes they contain.
+/// The distance between two axis-aligned boxes (0 where they overlap), at
+/// most that of any two shapes they contain: their Minkowski difference's
+/// distance to the origin.
 fn box_gap(a: &Aabb, b: &Aabb) -> f64 {
-    let sq: f64 = (0..3)
-        .map(|i| {
-            let out = (a.mins[i] - b.maxs[i]).max(b.mins[i] - a.maxs[i]).max(0.0);
-            out * out
-        })
-        .sum();
-    sq.sqrt()
+    Aabb::new(a.mins - b.maxs.coords, a.maxs - b.mins.coords).distance_to_origin()
 }
 
 /// The cheap bounds before a pair's exact test: false when the shape's
