@@ -37,6 +37,13 @@ use crate::nac::exploration::trial_seed;
 /// learners of the paper's tasks update every few to a few dozen trials.
 pub const MAX_LANES: usize = 4;
 
+/// How many pieces past the last one the learner took the lanes may run,
+/// per lane. With one, a lane stood idle whenever the piece the learner
+/// waited for was another's; with two, a box-task learner of 1 000 trials
+/// on two lanes ran its rollouts 4-7 % faster (eight seeds, ds+rl and rl,
+/// every seed faster), for the pieces more that an update drops.
+const AHEAD_PER_LANE: usize = 2;
+
 /// A piece of the learner's loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Next {
@@ -97,12 +104,13 @@ struct Worker<'a> {
 pub(super) struct Pipeline<'a> {
     /// `epoch << 32 | index` of the next piece to hand out.
     cursor: AtomicU64,
-    /// How many pieces of the current epoch the learner has taken: no lane
-    /// runs further ahead than one piece a lane.
+    /// How many pieces of the current epoch the learner has taken: the
+    /// lanes run at most [`AHEAD_PER_LANE`] pieces a lane further.
     taken: AtomicU32,
     plan: RwLock<Plan>,
-    /// The finished pieces, piece `j` in `finished[j % lanes]`, and their
-    /// keys (to wait on without the lock).
+    /// The finished pieces, piece `j` in `finished[j % len]` (a slot for
+    /// each piece that may run ahead), and their keys (to wait on without
+    /// the lock).
     finished: Vec<Mutex<Finished>>,
     ready: Vec<AtomicU64>,
     workers: Vec<Mutex<Worker<'a>>>,
@@ -134,7 +142,7 @@ impl<'a> Pipeline<'a> {
         learner: u64,
         max_trials: usize,
     ) -> Self {
-        let n = lanes.len();
+        let n = AHEAD_PER_LANE * lanes.len();
         let finished = (0..n)
             .map(|_| {
                 let lane = &lanes[0];
@@ -190,7 +198,7 @@ impl<'a> Pipeline<'a> {
     }
 
     /// Hands out the next piece to lane `i` and runs it; false if there was
-    /// none to take (all handed out, or the lanes are a piece ahead each).
+    /// none to take (all handed out, or as far ahead as the lanes may run).
     fn work(&self, i: usize) -> bool {
         let ahead = self.finished.len() as u32;
         let (epoch, index, piece, mut w) = {
