@@ -41,7 +41,8 @@ pub const MAX_LANES: usize = 4;
 /// per lane. With one, a lane stood idle whenever the piece the learner
 /// waited for was another's; with two, a box-task learner of 1 000 trials
 /// on two lanes ran its rollouts 4-7 % faster (eight seeds, ds+rl and rl,
-/// every seed faster), for the pieces more that an update drops.
+/// every seed faster), for the pieces more that an update drops. Measured
+/// on two cores only: with four lanes an update drops up to seven pieces.
 const AHEAD_PER_LANE: usize = 2;
 
 /// A piece of the learner's loop.
