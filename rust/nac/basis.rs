@@ -66,7 +66,11 @@ impl ModulationBasis {
     /// written into `out` (N x s).
     pub fn modulation_into(&self, theta: &[f64], out: &mut [f64]) {
         let (k, s) = (self.k, self.s);
-        debug_assert!(theta.len() == k * s && out.len() == self.n * s);
+        // a short table would only shorten the zip below: refuse it as indexing did
+        assert!(
+            theta.len() == k * s && out.len() == self.n * s,
+            "theta is K x s and out N x s"
+        );
         // row by row, component by component, in chunks (no index checked in the loop)
         let rows = out.chunks_exact_mut(s).zip(self.h.chunks_exact(k));
         for ((row, h), c) in rows.zip(self.c.chunks_exact(k * s)).take(self.n) {
