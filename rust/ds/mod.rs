@@ -14,6 +14,7 @@ mod contact;
 mod gamma;
 mod limits;
 mod motion;
+mod reach_left;
 mod settle;
 mod trajectory;
 
@@ -21,6 +22,7 @@ pub use contact::{Contact, Obstruction, Unobstructed, MAX_SLIDE_JOINTS};
 pub use gamma::{gamma, log_power_range, power_of_log, POWER_RANGE, QUADRATIC};
 pub use limits::{joint_limit_factor, JointLimits};
 pub use motion::MotionLimits;
+pub use reach_left::ReachLeft;
 pub use settle::{MAX_SETTLE_TIME, REST_SPEED};
 pub use trajectory::Trajectory;
 
@@ -382,6 +384,21 @@ impl DynamicalSystem {
         ws: &mut Workspace,
         traj: &mut Trajectory,
     ) {
+        self.rollout_until(reach, obstruction, ws, traj, |_, _| false);
+    }
+
+    /// [`Self::rollout_into`], abandoned after sample `m` (`m < N - 1`,
+    /// before the commands left) when `abandon(m, state)` says so; the
+    /// records after `m` are then left as they were. Returns whether the
+    /// rollout ran to the end.
+    pub fn rollout_until<O: Obstruction, F: FnMut(usize, &[f64]) -> bool>(
+        &self,
+        reach: Reach,
+        obstruction: &mut O,
+        ws: &mut Workspace,
+        traj: &mut Trajectory,
+        mut abandon: F,
+    ) -> bool {
         let Reach {
             start,
             goal,
@@ -456,7 +473,11 @@ impl DynamicalSystem {
             let row = (step + 1) * s..(step + 2) * s;
             traj.positions[row.clone()].copy_from_slice(&ws.xs);
             traj.velocities[row].copy_from_slice(&ws.vs);
+            if step + 2 < n && abandon(step + 1, &ws.xs) {
+                return false;
+            }
         }
+        true
     }
 }
 

@@ -183,7 +183,7 @@ impl<'a> Learner<'a> {
         self.theta.copy_from_slice(theta);
         let mut lanes = std::mem::take(&mut self.lanes);
         self.set_means(&mut lanes[0]);
-        let success = lanes[0].success_test();
+        let success = lanes[0].success_test(false); // the evaluation reads the tested path
         let (r, ds) = lanes[0].evaluate();
         self.lanes = lanes;
         (success, r, ds)

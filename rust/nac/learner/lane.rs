@@ -8,7 +8,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::ds::{
-    euclidean, power_of_log, DynamicalSystem, Mode, Obstruction, Trajectory, Workspace, REST_SPEED,
+    euclidean, power_of_log, DynamicalSystem, Mode, Obstruction, ReachLeft, Trajectory, Workspace,
+    REST_SPEED,
 };
 use crate::error::Error;
 use crate::nac::config::{LearnMode, NacConfig};
@@ -57,6 +58,9 @@ pub(super) struct Lane<'a> {
     pub(super) test_traj: Trajectory,
     /// With `settle`: the tested path's tail to rest.
     test_tail: Trajectory,
+    /// In `rl` mode: how far the means' modulation can still move each
+    /// joint, so that a success test stops once it cannot succeed.
+    reach_left: ReachLeft,
     /// The modulation (N x s) of the learner's current means, and trial 1's
     /// (the demonstrated one).
     pub(super) m: Vec<f64>,
@@ -99,6 +103,7 @@ impl<'a> Lane<'a> {
             traj: Trajectory::new(n, s),
             test_traj: Trajectory::new(n, s),
             test_tail: Trajectory::new(0, s),
+            reach_left: ReachLeft::new(n, s),
             m: m1.to_vec(),
             m1: m1.to_vec(),
             r_cmd: vec![0.0; n * s],
@@ -120,7 +125,8 @@ impl<'a> Lane<'a> {
     /// `evaluate` their noise-free evaluation.
     pub(super) fn test(&mut self, evaluate: bool) -> Outcome {
         Outcome::Tested {
-            success: self.success_test(),
+            // the evaluation reads the tested path
+            success: self.success_test(!evaluate),
             evaluation: evaluate.then(|| self.evaluate()),
         }
     }
@@ -133,6 +139,7 @@ impl<'a> Lane<'a> {
     }
 
     pub(super) fn rollout(&mut self, mode: Mode, command: Command, record: Record) {
+        self.set_gamma(command);
         let u = match command {
             Command::Noisy => &self.r_cmd,
             Command::Means => &self.m,
@@ -141,18 +148,22 @@ impl<'a> Lane<'a> {
             Record::Trial => &mut self.traj,
             Record::Test => &mut self.test_traj,
         };
-        if self.cfg.learn_gamma {
-            self.ds.params.gamma_power = power_of_log(match command {
-                Command::Noisy => self.trial_log_gamma,
-                Command::Means => self.log_gamma,
-            });
-        }
         self.ds.rollout_into(
             self.task.reach(u, mode),
             &mut self.scene,
             &mut self.ws,
             traj,
         );
+    }
+
+    /// With a learned gamma, its exponent for a rollout of `command`.
+    fn set_gamma(&mut self, command: Command) {
+        if self.cfg.learn_gamma {
+            self.ds.params.gamma_power = power_of_log(match command {
+                Command::Noisy => self.trial_log_gamma,
+                Command::Means => self.log_gamma,
+            });
+        }
     }
 
     /// The task's reward of `command` as recorded in `record`.
@@ -169,13 +180,35 @@ impl<'a> Lane<'a> {
     }
 
     /// The success test with the current means (recorded as `Test`; with
-    /// `settle`, its tail to rest in `test_tail`).
-    pub(super) fn success_test(&mut self) -> bool {
-        let mode = match self.cfg.mode {
-            LearnMode::DsRl => Mode::Ds,
-            LearnMode::Rl => Mode::Modulation,
-        };
-        self.rollout(mode, Command::Means, Record::Test);
+    /// `settle`, its tail to rest in `test_tail`). With `may_stop`, a test
+    /// of the modulation alone stops as soon as its end can no longer come
+    /// within the success distance ([`ReachLeft`]), its record then cut short.
+    pub(super) fn success_test(&mut self, may_stop: bool) -> bool {
+        if may_stop
+            && self.cfg.mode == LearnMode::Rl
+            && !self.cfg.settle
+            && self.ds.motion.is_none()
+        {
+            self.set_gamma(Command::Means);
+            self.reach_left.set(&self.m, self.ds.params.dt);
+            let (left, goal, d) = (&self.reach_left, &self.task.goal, self.cfg.success_distance);
+            let ended = self.ds.rollout_until(
+                self.task.reach(&self.m, Mode::Modulation),
+                &mut self.scene,
+                &mut self.ws,
+                &mut self.test_traj,
+                |n, x| left.out_of_reach(n, x, goal, d),
+            );
+            if !ended {
+                return false;
+            }
+        } else {
+            let mode = match self.cfg.mode {
+                LearnMode::DsRl => Mode::Ds,
+                LearnMode::Rl => Mode::Modulation,
+            };
+            self.rollout(mode, Command::Means, Record::Test);
+        }
         self.test_tail.clear();
         if self.cfg.settle {
             let (n, s) = (self.test_traj.len(), self.test_traj.dof);
@@ -297,5 +330,48 @@ fn last_state<'a>(path: &'a Trajectory, tail: &'a Trajectory) -> &'a [f64] {
         path.last()
     } else {
         tail.last()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nac::tests::toy_task;
+
+    /// In `rl` mode a success test that may stop early gives the verdict of
+    /// the test run to the end, for means that end on the goal, near it and
+    /// far from it; and some of those tests do stop early.
+    #[test]
+    fn a_test_stopped_early_gives_the_full_tests_verdict() {
+        let task = toy_task();
+        let b = &*task.basis;
+        let mut m1 = vec![0.0; b.n * b.s];
+        b.modulation_into(&b.mu, &mut m1);
+        let (mut stopped, mut passed, mut tests) = (0, 0, 0);
+        for d in [1e-3, 0.05, 0.2] {
+            let cfg = NacConfig {
+                mode: LearnMode::Rl,
+                success_distance: d,
+                ..NacConfig::default()
+            };
+            let noise = ExplorationNoise::new(b, &cfg).unwrap();
+            let mut lane = Lane::new(&task, &cfg, noise, &m1).unwrap();
+            for j in 0..41 {
+                // constant speeds that end at f times the goal (the toy task runs 1 s)
+                let f = 0.5 + 0.025 * j as f64;
+                let theta: Vec<f64> = [0.3, 0.6, 0.3, 0.6].iter().map(|v| v * f).collect();
+                b.modulation_into(&theta, &mut lane.m);
+                let quick = lane.success_test(true);
+                let quick_path = lane.test_traj.clone();
+                let full = lane.success_test(false);
+                assert_eq!(quick, full, "f {f}, d {d}");
+                tests += 1;
+                passed += usize::from(full);
+                // a stopped test leaves the last test's states after its stop
+                stopped += usize::from(quick_path != lane.test_traj);
+            }
+        }
+        assert!(passed > 0 && passed < tests, "{passed} of {tests} passed");
+        assert!(stopped > tests / 3, "{stopped} of {tests} stopped early");
     }
 }
