@@ -1,8 +1,8 @@
 //! How far the rest of a modulation can still move each joint, so that the
-//! success test of RL without the dynamical system (the paper's "until xi_m
-//! reaches the goal", section 3.1.3) can stop as soon as its verdict is
-//! known: once the goal lies farther than the success distance from every
-//! end the remaining commands can reach, the test has failed.
+//! success test of RL without the dynamical system (section 3.1.3, Fig 9:
+//! does xi_m reach the goal?) can stop as soon as its verdict is known:
+//! once the goal lies farther than the success distance from every end the
+//! remaining commands can reach, the test has failed.
 //!
 //! In [`Mode::Modulation`](super::Mode) a step moves joint `i` from `x_i` to
 //! the candidate `clamp(x_i + L(x_i) u_i[n] dt)` (eq 12-14) or, when blocked,

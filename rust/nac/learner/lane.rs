@@ -139,7 +139,26 @@ impl<'a> Lane<'a> {
     }
 
     pub(super) fn rollout(&mut self, mode: Mode, command: Command, record: Record) {
-        self.set_gamma(command);
+        self.rollout_until(mode, command, record, None);
+    }
+
+    /// [`Self::rollout`]; with `out_of_reach = Some(d)` (the modulation
+    /// alone) stopped once its end can no longer come within `d` of the goal
+    /// ([`ReachLeft`]), the record then cut short. Returns whether it ran to
+    /// the end.
+    fn rollout_until(
+        &mut self,
+        mode: Mode,
+        command: Command,
+        record: Record,
+        out_of_reach: Option<f64>,
+    ) -> bool {
+        if self.cfg.learn_gamma {
+            self.ds.params.gamma_power = power_of_log(match command {
+                Command::Noisy => self.trial_log_gamma,
+                Command::Means => self.log_gamma,
+            });
+        }
         let u = match command {
             Command::Noisy => &self.r_cmd,
             Command::Means => &self.m,
@@ -148,22 +167,23 @@ impl<'a> Lane<'a> {
             Record::Trial => &mut self.traj,
             Record::Test => &mut self.test_traj,
         };
-        self.ds.rollout_into(
-            self.task.reach(u, mode),
-            &mut self.scene,
-            &mut self.ws,
-            traj,
+        let reach = self.task.reach(u, mode);
+        let Some(d) = out_of_reach else {
+            self.ds
+                .rollout_into(reach, &mut self.scene, &mut self.ws, traj);
+            return true;
+        };
+        debug_assert_eq!(
+            mode,
+            Mode::Modulation,
+            "the bound holds without the attractor"
         );
-    }
-
-    /// With a learned gamma, its exponent for a rollout of `command`.
-    fn set_gamma(&mut self, command: Command) {
-        if self.cfg.learn_gamma {
-            self.ds.params.gamma_power = power_of_log(match command {
-                Command::Noisy => self.trial_log_gamma,
-                Command::Means => self.log_gamma,
-            });
-        }
+        self.reach_left.set(u, self.ds.params.dt);
+        let (left, goal) = (&self.reach_left, &self.task.goal);
+        self.ds
+            .rollout_until(reach, &mut self.scene, &mut self.ws, traj, |n, x| {
+                left.out_of_reach(n, x, goal, d)
+            })
     }
 
     /// The task's reward of `command` as recorded in `record`.
@@ -184,30 +204,16 @@ impl<'a> Lane<'a> {
     /// of the modulation alone stops as soon as its end can no longer come
     /// within the success distance ([`ReachLeft`]), its record then cut short.
     pub(super) fn success_test(&mut self, may_stop: bool) -> bool {
-        if may_stop
-            && self.cfg.mode == LearnMode::Rl
-            && !self.cfg.settle
-            && self.ds.motion.is_none()
-        {
-            self.set_gamma(Command::Means);
-            self.reach_left.set(&self.m, self.ds.params.dt);
-            let (left, goal, d) = (&self.reach_left, &self.task.goal, self.cfg.success_distance);
-            let ended = self.ds.rollout_until(
-                self.task.reach(&self.m, Mode::Modulation),
-                &mut self.scene,
-                &mut self.ws,
-                &mut self.test_traj,
-                |n, x| left.out_of_reach(n, x, goal, d),
-            );
-            if !ended {
-                return false;
-            }
-        } else {
-            let mode = match self.cfg.mode {
-                LearnMode::DsRl => Mode::Ds,
-                LearnMode::Rl => Mode::Modulation,
-            };
-            self.rollout(mode, Command::Means, Record::Test);
+        let mode = match self.cfg.mode {
+            LearnMode::DsRl => Mode::Ds,
+            LearnMode::Rl => Mode::Modulation,
+        };
+        // the bound fails for the attractor, a settled tail and motion limits
+        let stop =
+            may_stop && mode == Mode::Modulation && !self.cfg.settle && self.ds.motion.is_none();
+        let distance = stop.then_some(self.cfg.success_distance);
+        if !self.rollout_until(mode, Command::Means, Record::Test, distance) {
+            return false;
         }
         self.test_tail.clear();
         if self.cfg.settle {
