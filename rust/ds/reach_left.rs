@@ -191,7 +191,9 @@ mod tests {
             };
             let wall = 0.1 + 0.05 * k as f64;
             let full = ds.rollout(reach, &mut Wall(wall)).unwrap();
-            for d in [1e-6, 0.05, 0.2] {
+            // just beyond the end's distance the test passes: no stop may come first
+            let end = full.final_distance(&goal);
+            for d in [1e-6, 0.05, 0.2, 0.99 * end, 1.01 * end] {
                 let mut at = None;
                 let ended = ds.rollout_until(reach, &mut Wall(wall), &mut ws, &mut part, |m, x| {
                     let out = left.out_of_reach(m, x, &goal, d);
