@@ -12,6 +12,7 @@ pub mod collision;
 pub mod ds;
 pub mod error;
 pub mod kinematics;
+pub mod libm4;
 pub mod nac;
 pub mod options;
 

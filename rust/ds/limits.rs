@@ -1,6 +1,7 @@
 //! Joint limits and the factor that slows a joint near them (paper eq 13-14).
 
 use crate::error::{invalid, Error};
+use crate::libm4;
 
 /// The joint-limit factor of eq 14, with eq 13 outside the limits:
 ///
@@ -26,7 +27,20 @@ pub fn joint_limit_factor(q: f64, qmin: f64, qmax: f64) -> f64 {
 pub(crate) fn limit_factor_of(x: f64) -> f64 {
     // artanh(x) = ln((1 + x) / (1 - x)) / 2: one ln, cheaper than libm's atanh;
     // its rounding near x = 0 vanishes in the tenth power.
-    let a = 0.5 * libm::log((1.0 + x) / (1.0 - x));
+    tenth_power_from(libm::log((1.0 + x) / (1.0 - x)))
+}
+
+/// [`limit_factor_of`] of four scaled offsets, their logarithms taken
+/// together ([`libm4::log`]): the same bits.
+#[inline]
+pub(crate) fn limit_factors_of(x: [f64; 4]) -> [f64; 4] {
+    libm4::log(x.map(|x| (1.0 + x) / (1.0 - x))).map(tenth_power_from)
+}
+
+/// `1 - |ln(r) / 2|^10`.
+#[inline(always)]
+fn tenth_power_from(ln: f64) -> f64 {
+    let a = 0.5 * ln;
     let a2 = a * a;
     let a4 = a2 * a2;
     1.0 - a4 * a4 * a2

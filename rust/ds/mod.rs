@@ -30,7 +30,7 @@ pub(crate) use contact::set_bits;
 pub(crate) use trajectory::euclidean;
 
 use contact::{largest_group, SlideSubsets};
-use limits::limit_factor_of;
+use limits::limit_factors_of;
 
 use crate::error::{check_vector, invalid, Error};
 
@@ -169,6 +169,8 @@ pub struct Workspace {
     ranked: Vec<(f64, u32)>,
     /// Each joint's squared step from `xs` to `cand`, for `slide`.
     step2: Vec<f64>,
+    /// Each joint's limit factor (eq 14) at `xs`, four at a time.
+    limit: Vec<f64>,
 }
 
 impl Workspace {
@@ -180,6 +182,7 @@ impl Workspace {
             trial: vec![0.0; s],
             ranked: Vec::with_capacity(largest_group(s)),
             step2: vec![0.0; s],
+            limit: vec![0.0; s],
         }
     }
 }
@@ -427,6 +430,20 @@ impl DynamicalSystem {
                 Mode::Ds => gamma(step as f64 * dt, duration, gamma_power),
                 Mode::Modulation => 1.0,
             };
+            // eq 14; xs stays inside the limits (checked start, clamped steps)
+            for (group, out) in ws.limit.chunks_mut(4).enumerate() {
+                let x = std::array::from_fn(|k| {
+                    let i = 4 * group + k;
+                    match ws.xs.get(i) {
+                        Some(x) => (x - self.limit_centre[i]) * self.limit_scale[i],
+                        None => 0.0,
+                    }
+                });
+                // element by element: a slice copy of up to four calls memcpy
+                for (o, l) in out.iter_mut().zip(limit_factors_of(x)) {
+                    *o = l;
+                }
+            }
             for i in 0..s {
                 let (lo, hi) = (self.limits.lower[i], self.limits.upper[i]);
                 let vd = if g == 1.0 {
@@ -436,9 +453,7 @@ impl DynamicalSystem {
                     let v = ws.vs[i] + acc * dt; // eq 9
                     (1.0 - g) * v + g * u[i] // eq 10
                 };
-                // eq 14; xs stays inside the limits (checked start, clamped steps)
-                let l = limit_factor_of((ws.xs[i] - self.limit_centre[i]) * self.limit_scale[i]);
-                let mut v = l * vd;
+                let mut v = ws.limit[i] * vd;
                 if let Some(m) = &self.motion {
                     v = m.bound(i, v, ws.vs[i], dt);
                 }

@@ -1,10 +1,10 @@
 //! A serial kinematic chain: forward kinematics of every link and the hand
 //! point's position Jacobian.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use super::rotation::about_unit_axis;
 use crate::error::{check_vector, Error};
+use crate::libm4;
 
 /// The kind of a joint on the chain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,6 +34,10 @@ pub struct ChainJoint {
     /// then has two zero components (see [`about_axis`]).
     pub axis_index: Option<usize>,
 }
+
+/// How many joints' half-angle sines and cosines forward kinematics takes
+/// four at a time (on the stack): more than any arm's.
+const GROUPED: usize = 16;
 
 /// What a joint's fixed origin is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,12 +80,23 @@ impl ChainJoint {
     /// continuous) or a translation along (prismatic) its unit axis.
     #[inline]
     pub fn motion(&self, q: f64) -> Isometry3<f64> {
+        let (sin, cos) = libm::sincos(0.5 * q);
+        self.motion_of(q, sin, cos)
+    }
+
+    /// [`Self::motion`] given `sin(q/2)` and `cos(q/2)` (a rotation's
+    /// quaternion, as [`super::about_unit_axis`] makes it).
+    #[inline(always)]
+    fn motion_of(&self, q: f64, sin: f64, cos: f64) -> Isometry3<f64> {
         match self.kind {
             JointKind::Prismatic => {
                 Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
             }
             // `axis` is a unit vector (normalised at load)
-            _ => Isometry3::from_parts(Translation3::identity(), about_unit_axis(&self.axis, q)),
+            _ => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::new_unchecked(Quaternion::from_parts(cos, self.axis * sin)),
+            ),
         }
     }
 }
@@ -234,11 +249,7 @@ impl Chain {
     /// World poses of every link (`poses.len() == links.len()`), written into
     /// `poses` without allocating. `q` must have `dof()` entries.
     pub fn link_poses_into(&self, q: &[f64], poses: &mut [Isometry3<f64>]) {
-        poses[0] = Isometry3::identity();
-        for (j, joint) in self.joints.iter().enumerate() {
-            let motion = joint.q_index.map(|d| joint.motion(q[d]));
-            poses[j + 1] = self.place(&poses[j], joint, motion.as_ref());
-        }
+        self.poses_with(q, poses, |_, _| {});
     }
 
     /// [`Self::link_poses_into`] that also keeps each movable joint's
@@ -249,13 +260,40 @@ impl Chain {
         poses: &mut [Isometry3<f64>],
         motions: &mut [Isometry3<f64>],
     ) {
+        self.poses_with(q, poses, |d, m| motions[d] = *m);
+    }
+
+    /// Forward kinematics, handing each movable joint's motion to `keep`.
+    /// The half angles' sines and cosines of the first [`GROUPED`] joints
+    /// are taken four at a time first ([`libm4::sincos`]), the same bits as
+    /// [`ChainJoint::motion`]'s.
+    #[inline(always)]
+    fn poses_with(
+        &self,
+        q: &[f64],
+        poses: &mut [Isometry3<f64>],
+        mut keep: impl FnMut(usize, &Isometry3<f64>),
+    ) {
+        let (mut sin, mut cos) = ([0.0; GROUPED], [0.0; GROUPED]);
+        let grouped = q.len().min(GROUPED);
+        for g in (0..grouped).step_by(4) {
+            let half = std::array::from_fn(|i| if g + i < grouped { 0.5 * q[g + i] } else { 0.0 });
+            let (s, c) = libm4::sincos(half);
+            sin[g..g + 4].copy_from_slice(&s);
+            cos[g..g + 4].copy_from_slice(&c);
+        }
         poses[0] = Isometry3::identity();
         for (j, joint) in self.joints.iter().enumerate() {
             let motion = joint.q_index.map(|d| {
-                motions[d] = joint.motion(q[d]);
-                &motions[d]
+                let m = if d < GROUPED {
+                    joint.motion_of(q[d], sin[d], cos[d])
+                } else {
+                    joint.motion(q[d])
+                };
+                keep(d, &m);
+                m
             });
-            poses[j + 1] = self.place(&poses[j], joint, motion);
+            poses[j + 1] = self.place(&poses[j], joint, motion.as_ref());
         }
     }
 
