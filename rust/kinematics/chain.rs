@@ -1,7 +1,9 @@
 //! A serial kinematic chain: forward kinematics of every link and the hand
 //! point's position Jacobian.
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use super::rotation::from_half_angle;
 
 use crate::error::{check_vector, Error};
 use crate::libm4;
@@ -84,8 +86,7 @@ impl ChainJoint {
         self.motion_of(q, sin, cos)
     }
 
-    /// [`Self::motion`] given `sin(q/2)` and `cos(q/2)` (a rotation's
-    /// quaternion, as [`super::about_unit_axis`] makes it).
+    /// [`Self::motion`] given `sin(q/2)` and `cos(q/2)`.
     #[inline(always)]
     fn motion_of(&self, q: f64, sin: f64, cos: f64) -> Isometry3<f64> {
         match self.kind {
@@ -95,7 +96,7 @@ impl ChainJoint {
             // `axis` is a unit vector (normalised at load)
             _ => Isometry3::from_parts(
                 Translation3::identity(),
-                UnitQuaternion::new_unchecked(Quaternion::from_parts(cos, self.axis * sin)),
+                from_half_angle(&self.axis, sin, cos),
             ),
         }
     }

@@ -15,6 +15,12 @@ use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
 #[inline]
 pub fn about_unit_axis(axis: &Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {
     let (sin, cos) = libm::sincos(0.5 * angle);
+    from_half_angle(axis, sin, cos)
+}
+
+/// [`about_unit_axis`] given the half angle's sine and cosine.
+#[inline(always)]
+pub(crate) fn from_half_angle(axis: &Vector3<f64>, sin: f64, cos: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::from_parts(cos, axis * sin))
 }
 
