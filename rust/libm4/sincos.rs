@@ -221,7 +221,7 @@ mod tests {
     }
 
     /// Four lanes give each lane's bits, whatever the others are (one lane
-    /// out of range sends the four to libm, with the same bits).
+    /// out of range goes to libm alone), through both compiled paths.
     #[test]
     fn four_lanes_are_four_calls() {
         let mut rng = ChaCha8Rng::seed_from_u64(12);
