@@ -11,7 +11,7 @@ use super::linear::LinearContact;
 use super::scene::Scene;
 use super::shapes::{capsule_box_contact, capsule_core, touching_witnessed, ParryShape, Witness};
 use super::subset_memo::{SubsetMemo, Verdict};
-use crate::ds::{set_bits, Obstruction};
+use crate::ds::{each_subset, first_moved, moved_joints, set_bits, Obstruction};
 use crate::error::{invalid, Error};
 
 /// The arm in a scene as the rollout's [`Obstruction`]: forward kinematics
@@ -228,16 +228,40 @@ impl Obstruction for ArmInScene<'_> {
     }
 
     fn blocks_subset(&mut self, trial: &[f64], mask: u32, first_moved: usize) -> bool {
-        if self.arm.self_collision() {
+        if self.arm.self_collision() || self.memo.is_none() {
             return self.blocks(trial, first_moved); // the memo shares obstacle verdicts only
         }
+        self.first_free_by_memo(&[mask], |_| first_moved).is_none()
+    }
+
+    fn first_free(
+        &mut self,
+        xs: &[f64],
+        cand: &[f64],
+        masks: &[u32],
+        trial: &mut [f64],
+    ) -> Option<u32> {
+        if self.arm.self_collision() || self.memo.is_none() {
+            return each_subset(self, xs, cand, masks, trial);
+        }
+        let moved = moved_joints(xs, cand);
+        self.first_free_by_memo(masks, |mask| first_moved(mask, moved))
+    }
+}
+
+impl ArmInScene<'_> {
+    /// The first of `masks` whose subset is free, by the memo of this
+    /// blocked step (`begin_subsets`), with each mask's `first_moved`.
+    fn first_free_by_memo(
+        &mut self,
+        masks: &[u32],
+        first_moved_of: impl Fn(u32) -> usize,
+    ) -> Option<u32> {
         if self.scene.obstacles.is_empty() {
-            return false;
+            return masks.first().copied();
         }
         let (arm, scene) = (self.arm, self.scene);
-        let Some(memo) = self.memo.as_mut() else {
-            return self.blocks(trial, first_moved);
-        };
+        let memo = self.memo.as_mut().expect("begin_subsets made the memo");
         let chain = &arm.chain;
         let n = scene.obstacles.len();
         let all_witnesses = &mut self.witnesses;
@@ -247,7 +271,7 @@ impl Obstruction for ArmInScene<'_> {
         let by_overlap = &mut self.by_overlap;
         #[cfg(test)]
         let by_contact = &mut self.by_contact;
-        let mut verdict = |i: usize| {
+        let mut verdict = |i: usize, mask: u32, first_moved: usize| {
             let ls = &arm.shapes[i];
             if ls.last_q_index < first_moved {
                 return Verdict::Free; // unmoved since the last free configuration
@@ -296,16 +320,24 @@ impl Obstruction for ArmInScene<'_> {
         // A subset is blocked when any shape is, whichever is asked first:
         // the shape that blocked the last subset usually blocks this one too,
         // and asking it first spares the others' verdicts.
-        if self.blocker < arm.shapes.len() && verdict(self.blocker) == Verdict::Blocked {
-            return true;
-        }
-        for i in 0..arm.shapes.len() {
-            if i != self.blocker && verdict(i) == Verdict::Blocked {
-                self.blocker = i;
-                return true;
+        let blocker = &mut self.blocker;
+        masks.iter().copied().find(|&mask| {
+            let first_moved = first_moved_of(mask);
+            if *blocker < arm.shapes.len()
+                && verdict(*blocker, mask, first_moved) == Verdict::Blocked
+            {
+                return false;
             }
-        }
-        false
+            match (0..arm.shapes.len())
+                .find(|&i| i != *blocker && verdict(i, mask, first_moved) == Verdict::Blocked)
+            {
+                Some(i) => {
+                    *blocker = i;
+                    false
+                }
+                None => true,
+            }
+        })
     }
 }
 

@@ -217,10 +217,26 @@ mod tests {
             checker.begin_subsets(&xs, &cand);
             let mut masks: Vec<u32> = (1..15).collect();
             masks.sort_by_key(|m| (m * 7 + steps) % 15);
-            for mask in masks {
-                let trial: Vec<f64> = (0..4)
+            let at = |mask: u32| -> Vec<f64> {
+                (0..4)
                     .map(|i| if mask & (1 << i) != 0 { cand[i] } else { xs[i] })
-                    .collect();
+                    .collect()
+            };
+            // the masks answered together (every other step, before the
+            // single ones fill the memo) find the first directly free one
+            let first_free = masks
+                .iter()
+                .copied()
+                .find(|&m| !arm.in_collision(&at(m), &scene).unwrap());
+            let mut room = [0.0; 4];
+            if steps % 2 == 0 {
+                assert_eq!(
+                    checker.first_free(&xs, &cand, &masks, &mut room),
+                    first_free
+                );
+            }
+            for &mask in &masks {
+                let trial = at(mask);
                 let first = (0..4).find(|&i| trial[i] != xs[i]).unwrap_or(4);
                 let direct = arm.in_collision(&trial, &scene).unwrap();
                 assert_eq!(
@@ -229,6 +245,12 @@ mod tests {
                     "{xs:?} {cand:?} {mask:b}"
                 );
                 asked += usize::from(direct);
+            }
+            if steps % 2 == 1 {
+                assert_eq!(
+                    checker.first_free(&xs, &cand, &masks, &mut room),
+                    first_free
+                );
             }
         }
         assert!(

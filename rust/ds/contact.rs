@@ -56,6 +56,61 @@ pub trait Obstruction {
     fn blocks_subset(&mut self, trial: &[f64], _mask: u32, first_moved: usize) -> bool {
         self.blocks(trial, first_moved)
     }
+
+    /// The first of `masks` whose subset step from `xs` toward `cand` (the
+    /// pair given to `begin_subsets`) is free, asked in order; `trial` is
+    /// room for a configuration. An implementation may answer the masks
+    /// together; the default asks [`Self::blocks_subset`] of each.
+    fn first_free(
+        &mut self,
+        xs: &[f64],
+        cand: &[f64],
+        masks: &[u32],
+        trial: &mut [f64],
+    ) -> Option<u32> {
+        each_subset(self, xs, cand, masks, trial)
+    }
+}
+
+/// [`Obstruction::first_free`] by [`Obstruction::blocks_subset`], one mask
+/// after the other.
+pub(crate) fn each_subset<O: Obstruction + ?Sized>(
+    obstruction: &mut O,
+    xs: &[f64],
+    cand: &[f64],
+    masks: &[u32],
+    trial: &mut [f64],
+) -> Option<u32> {
+    let moved = moved_joints(xs, cand);
+    masks.iter().copied().find(|&mask| {
+        subset_step(mask, xs, cand, trial);
+        !obstruction.blocks_subset(trial, mask, first_moved(mask, moved))
+    })
+}
+
+/// Writes into `trial` the step of the joints in `mask`: joint i at
+/// `cand[i]` where bit i is set, else at `xs[i]`.
+pub(crate) fn subset_step(mask: u32, xs: &[f64], cand: &[f64], trial: &mut [f64]) {
+    for (i, (t, (&x, &c))) in trial.iter_mut().zip(xs.iter().zip(cand)).enumerate() {
+        *t = if mask & (1 << i) != 0 { c } else { x };
+    }
+}
+
+/// The joints (as a bit mask) whose candidate differs from `xs`.
+pub(crate) fn moved_joints(xs: &[f64], cand: &[f64]) -> u32 {
+    xs.iter()
+        .zip(cand)
+        .enumerate()
+        .fold(0, |m, (i, (x, c))| if c != x { m | 1 << i } else { m })
+}
+
+/// The lowest joint of `mask` that moves (bits `moved`), `usize::MAX` if
+/// none does: the `first_moved` of [`Obstruction::blocks`].
+pub(crate) fn first_moved(mask: u32, moved: u32) -> usize {
+    match mask & moved {
+        0 => usize::MAX,
+        m => m.trailing_zeros() as usize,
+    }
 }
 
 /// Free space: nothing ever blocks the arm.
@@ -111,19 +166,12 @@ impl SlideSubsets {
             }
             // Farthest first; equal lengths keep enumeration order (stable sort).
             ws.ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
-            for k in 0..ws.ranked.len() {
-                let mask = ws.ranked[k].1;
-                let mut first_moved = usize::MAX;
-                for i in 0..ws.xs.len() {
-                    let moves = mask & (1 << i) != 0;
-                    ws.trial[i] = if moves { ws.cand[i] } else { ws.xs[i] };
-                    if moves && ws.trial[i] != ws.xs[i] && first_moved == usize::MAX {
-                        first_moved = i;
-                    }
-                }
-                if !obstruction.blocks_subset(&ws.trial, mask, first_moved) {
-                    return true;
-                }
+            ws.order.clear();
+            ws.order.extend(ws.ranked.iter().map(|&(_, mask)| mask));
+            let free = obstruction.first_free(&ws.xs, &ws.cand, &ws.order, &mut ws.trial);
+            if let Some(mask) = free {
+                subset_step(mask, &ws.xs, &ws.cand, &mut ws.trial);
+                return true;
             }
         }
         false

@@ -26,7 +26,7 @@ pub use reach_left::ReachLeft;
 pub use settle::{MAX_SETTLE_TIME, REST_SPEED};
 pub use trajectory::Trajectory;
 
-pub(crate) use contact::set_bits;
+pub(crate) use contact::{each_subset, first_moved, moved_joints, set_bits};
 pub(crate) use trajectory::euclidean;
 
 use contact::{largest_group, SlideSubsets};
@@ -167,6 +167,8 @@ pub struct Workspace {
     trial: Vec<f64>,
     /// Subsets of one size with their squared step lengths, for `slide`.
     ranked: Vec<(f64, u32)>,
+    /// Their masks, farthest first.
+    order: Vec<u32>,
     /// Each joint's squared step from `xs` to `cand`, for `slide`.
     step2: Vec<f64>,
     /// Each joint's limit factor (eq 14) at `xs`, four at a time.
@@ -181,6 +183,7 @@ impl Workspace {
             cand: vec![0.0; s],
             trial: vec![0.0; s],
             ranked: Vec::with_capacity(largest_group(s)),
+            order: Vec::with_capacity(largest_group(s)),
             step2: vec![0.0; s],
             limit: vec![0.0; s],
         }

@@ -208,6 +208,19 @@ impl Obstruction for TaskScene<'_> {
             TaskScene::Arm(a) => a.blocks_subset(trial, mask, first_moved),
         }
     }
+
+    fn first_free(
+        &mut self,
+        xs: &[f64],
+        cand: &[f64],
+        masks: &[u32],
+        trial: &mut [f64],
+    ) -> Option<u32> {
+        match self {
+            TaskScene::Free(u) => u.first_free(xs, cand, masks, trial),
+            TaskScene::Arm(a) => a.first_free(xs, cand, masks, trial),
+        }
+    }
 }
 
 impl TaskScene<'_> {
