@@ -76,6 +76,12 @@ def test_experiment_writes_results_and_resumes(tmp_path, capsys):
     assert all(p.stat().st_mtime_ns == t for p, t in kept.items())
     again = json.loads((out / "summary.json").read_text())
     assert again["mean_trials"] == summary["mean_trials"]
+    # a damaged file is named and its learner runs again; the others are read once, as they are
+    runs[1].write_bytes(runs[1].read_bytes()[:100])
+    with pytest.warns(UserWarning, match=f"{runs[1].name} is not a whole result"):
+        assert main(args) == 0
+    assert all(p.stat().st_mtime_ns == t for p, t in kept.items() if p != runs[1])
+    assert json.loads((out / "summary.json").read_text())["mean_trials"] == summary["mean_trials"]
     # other settings are refused rather than mixed in
     assert main(["experiment", "fig8", "--out", str(out), "--seed", "7", "--no-progress", "--quick"]) == 2
     assert "other settings" in capsys.readouterr().err

@@ -35,20 +35,23 @@ class RunStore:
         return self.directory / f"{key}.npz"
 
     def has(self, key: str) -> bool:
-        """Whether ``key``'s result is stored whole. Results are written
-        atomically, so a file that does not read back was damaged after it
-        was written: it is named in a warning and its learner runs again."""
+        """Whether ``key``'s result is stored whole (see :meth:`read`)."""
+        return self.read(key) is not None
+
+    def read(self, key: str) -> Record | None:
+        """``key``'s stored record, or None when there is none. Results are
+        written atomically, so a file that does not read back whole was
+        damaged after it was written: it is named in a warning, None is
+        returned and its learner runs again."""
         path = self.path(key)
         if not path.is_file():
-            return False
+            return None
         try:
             with np.load(path) as z:
-                for name in z.files:
-                    z[name]
-            return True
+                return {name: z[name] for name in z.files}
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
             warnings.warn(f"{path} is not a whole result ({type(exc).__name__}: {exc}); its learner runs again", stacklevel=2)
-            return False
+            return None
 
     def save(self, key: str, result: LearningResult) -> None:
         """Store every field of ``result`` (atomically)."""
@@ -61,7 +64,3 @@ class RunStore:
         """The record :meth:`load` reads back after :meth:`save` of ``result``
         (the same arrays), without the round trip through the file."""
         return {k: np.asarray(v) for k, v in result.to_arrays().items()}
-
-    def load(self, key: str) -> dict[str, np.ndarray]:
-        with np.load(self.path(key)) as z:
-            return {k: z[k] for k in z.files}

@@ -58,7 +58,9 @@ def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str
     """Run the jobs whose results are not stored yet (here, or on the Dask
     cluster of ``s.executor``), saving each as it finishes; return every
     job's result, as stored, in order."""
-    pending_all = [j for j in jobs if not store.has(j.key)]
+    # each stored result is read once: whole, it is returned as read
+    stored = {j.key: r for j in jobs if (r := store.read(j.key)) is not None}
+    pending_all = [j for j in jobs if j.key not in stored]
     # what this run learns is kept as it was saved, not read back
     ran: dict[str, Record] = {}
     # one batch per learner kind (the black-box methods run outside the NAC's batch)
@@ -78,7 +80,7 @@ def run_jobs(s: Settings, store: RunStore, jobs: Sequence[Job], description: str
             settings=kind[1],
         )
         ran.update((j.key, RunStore.record(r)) for j, r in zip(pending, results, strict=True))
-    return [ran[j.key] if j.key in ran else store.load(j.key) for j in jobs]
+    return [ran[j.key] if j.key in ran else stored[j.key] for j in jobs]
 
 
 @dataclass(frozen=True)
