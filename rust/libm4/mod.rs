@@ -23,7 +23,7 @@ pub use sincos::sincos;
 /// Whether this CPU has AVX2 (detected once, then a load).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn avx2() -> bool {
+pub(crate) fn avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2")
 }
 

@@ -194,17 +194,7 @@ impl ExplorationNoise {
         }
         r_cmd.copy_from_slice(m);
         match self.kind {
-            Exploration::Episode => {
-                // row by row, component by component: the sums' order of eq 15
-                let rows = r_cmd.chunks_exact_mut(s).zip(basis.h.chunks_exact(k));
-                for (row, h) in rows.take(n) {
-                    for (&hj, eps) in h.iter().zip(self.eps.chunks_exact(s)) {
-                        for (r, &e) in row.iter_mut().zip(eps) {
-                            *r += hj * e;
-                        }
-                    }
-                }
-            }
+            Exploration::Episode => episode_noise(r_cmd, &basis.h, &self.eps, n, k, s),
             Exploration::Step => {
                 for (r, e) in r_cmd.iter_mut().zip(&self.eps) {
                     *r += e;
@@ -214,9 +204,84 @@ impl ExplorationNoise {
     }
 }
 
+/// eq 15's noise added to the command: `r[n] += sum_j h_j(n) eps_j`, row by
+/// row, each sum over the components in order.
+fn episode_noise(r_cmd: &mut [f64], h: &[f64], eps: &[f64], n: usize, k: usize, s: usize) {
+    if s == 4 {
+        #[cfg(target_arch = "x86_64")]
+        if crate::libm4::avx2() {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { rows_of_four_avx2(r_cmd, h, eps, n, k) };
+        }
+        return rows_of_four(r_cmd, h, eps, n, k);
+    }
+    for (row, h) in r_cmd.chunks_exact_mut(s).zip(h.chunks_exact(k)).take(n) {
+        for (&hj, e) in h.iter().zip(eps.chunks_exact(s)) {
+            for (r, &e) in row.iter_mut().zip(e) {
+                *r += hj * e;
+            }
+        }
+    }
+}
+
+/// [`episode_noise`] for four joints, a row in one set of lanes: the same
+/// operations per joint as one at a time, so the same bits, in four-wide
+/// AVX2 registers where the CPU has them.
+#[inline(always)]
+fn rows_of_four(r_cmd: &mut [f64], h: &[f64], eps: &[f64], n: usize, k: usize) {
+    for (row, h) in r_cmd.chunks_exact_mut(4).zip(h.chunks_exact(k)).take(n) {
+        let mut acc = [row[0], row[1], row[2], row[3]];
+        for (&hj, e) in h.iter().zip(eps.chunks_exact(4)) {
+            for i in 0..4 {
+                acc[i] += hj * e[i];
+            }
+        }
+        row.copy_from_slice(&acc);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rows_of_four_avx2(r_cmd: &mut [f64], h: &[f64], eps: &[f64], n: usize, k: usize) {
+    rows_of_four(r_cmd, h, eps, n, k)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn four_joints_in_lanes_give_the_bits_of_one_at_a_time() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (n, k) = (50, 6);
+        let mut u =
+            |len: usize| -> Vec<f64> { (0..len).map(|_| rng.random_range(-2.0..2.0)).collect() };
+        let (h, eps, m) = (u(n * k), u(k * 4), u(n * 4));
+        // one joint at a time: the generic loop, as for any other number of joints
+        let mut one = m.clone();
+        for (row, h) in one.chunks_exact_mut(4).zip(h.chunks_exact(k)) {
+            for (&hj, e) in h.iter().zip(eps.chunks_exact(4)) {
+                for (r, &e) in row.iter_mut().zip(e) {
+                    *r += hj * e;
+                }
+            }
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut dispatched = m.clone();
+        episode_noise(&mut dispatched, &h, &eps, n, k, 4);
+        let mut baseline = m.clone();
+        rows_of_four(&mut baseline, &h, &eps, n, k);
+        assert_eq!(bits(&dispatched), bits(&one));
+        assert_eq!(bits(&baseline), bits(&one));
+        #[cfg(target_arch = "x86_64")]
+        if crate::libm4::avx2() {
+            let mut wide = m.clone();
+            // SAFETY: the CPU has AVX2, checked just above.
+            unsafe { rows_of_four_avx2(&mut wide, &h, &eps, n, k) };
+            assert_eq!(bits(&wide), bits(&one));
+        }
+    }
 
     #[test]
     fn trial_seeds_differ_and_repeat() {
