@@ -13,6 +13,7 @@ use super::shapes::{capsule_box_contact, capsule_core, touching_witnessed, Parry
 use super::subset_memo::{SubsetMemo, Verdict};
 use crate::ds::{each_subset, first_moved, moved_joints, set_bits, Obstruction};
 use crate::error::{invalid, Error};
+use crate::kinematics::JointValue;
 
 /// The arm in a scene as the rollout's [`Obstruction`]: forward kinematics
 /// into a fixed buffer, then the link tests.
@@ -28,10 +29,11 @@ pub struct ArmInScene<'a> {
     /// The link shape that blocked the last subset `slide` tried.
     blocker: usize,
     /// The configuration of the last [`Obstruction::blocks`], its joints'
-    /// motions and each shape's verdict there (unknown where the test did
+    /// values (with their half angles' sines and cosines) and each shape's
+    /// verdict there (unknown where the test did
     /// not get to it).
     full_q: Vec<f64>,
-    full_motions: Vec<Isometry3<f64>>,
+    full_values: Vec<JointValue>,
     full: Vec<Verdict>,
     /// Per link shape and obstacle, what their last GJK queries found.
     witnesses: Vec<Witness>,
@@ -105,7 +107,7 @@ impl Obstruction for ArmInScene<'_> {
         }
         self.arm
             .chain
-            .link_poses_and_motions_into(q, &mut self.poses, &mut self.full_motions);
+            .link_poses_and_values_into(q, &mut self.poses, &mut self.full_values);
         // each shape's verdict kept: a slide that follows starts from them
         self.full_q.clear();
         self.full_q.extend_from_slice(q);
@@ -177,12 +179,7 @@ impl Obstruction for ArmInScene<'_> {
             SubsetMemo::new(&arm.chain, arm.shapes.iter().map(|s| s.last_q_index))
         });
         let known = self.full_q == cand;
-        memo.begin(
-            &arm.chain,
-            xs,
-            cand,
-            known.then_some(&self.full_motions[..]),
-        );
+        memo.begin(&arm.chain, xs, cand, known.then_some(&self.full_values[..]));
         if known {
             // the step's candidate is the subset of every joint: its poses and verdicts are known
             let last_q = arm.shapes.iter().map(|s| s.last_q_index);
@@ -352,7 +349,7 @@ impl Arm {
             excluded: vec![false; self.self_pairs.len()],
             blocker: usize::MAX,
             full_q: Vec::with_capacity(self.dof()),
-            full_motions: vec![Isometry3::identity(); self.dof()],
+            full_values: vec![JointValue::new(0.0); self.dof()],
             full: vec![Verdict::Unknown; self.shapes.len()],
             witnesses: vec![Witness::default(); self.shapes.len() * scene.obstacles.len()],
             overlap: vec![0.0; self.shapes.len()],

@@ -9,7 +9,7 @@
 
 use nalgebra::Isometry3;
 
-use crate::kinematics::Chain;
+use crate::kinematics::{Chain, JointValue};
 
 /// A shape's verdict for one choice pattern.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,11 +20,10 @@ pub(crate) enum Verdict {
 }
 
 pub(crate) struct SubsetMemo {
-    /// Per joint of the configuration: its motion at the current value and at
-    /// the candidate's (two sin_cos per joint and blocked step).
-    motions: Vec<[Isometry3<f64>; 2]>,
-    /// The joint values those motions are of (NaN before the first step).
-    values: Vec<[f64; 2]>,
+    /// Per joint of the configuration: its current value and the
+    /// candidate's, with their half angles' sines and cosines (two sin_cos
+    /// per joint and blocked step; NaN before the first step).
+    values: Vec<[JointValue; 2]>,
     /// Per link: its pose for each pattern of the joints up to its last one,
     /// valid when stamped with this step's `stamp`.
     poses: Vec<Vec<(u32, Isometry3<f64>)>>,
@@ -45,8 +44,7 @@ impl SubsetMemo {
     pub(crate) fn new(chain: &Chain, shape_last_q: impl Iterator<Item = usize>) -> Self {
         let patterns = |last: Option<usize>| last.map_or(1, |d| 1usize << (d + 1));
         Self {
-            motions: vec![[Isometry3::identity(); 2]; chain.dof()],
-            values: vec![[f64::NAN; 2]; chain.dof()],
+            values: vec![[JointValue::new(f64::NAN); 2]; chain.dof()],
             poses: chain
                 .links
                 .iter()
@@ -64,30 +62,29 @@ impl SubsetMemo {
         }
     }
 
-    /// Forgets the last step and computes each joint's two motions, at `xs`
-    /// and at `cand` (`at_cand`, when the step's test of the candidate kept
+    /// Forgets the last step and takes each joint's two values, at `xs` and
+    /// at `cand` (`at_cand`, when the step's test of the candidate kept
     /// them). A joint's value at `xs` is usually one of its two values of the
     /// last blocked step (where it stopped or where it moved to), whose
-    /// motion is reused: the same value, the same bits.
+    /// sine and cosine are reused: the same value, the same bits.
     pub(crate) fn begin(
         &mut self,
         chain: &Chain,
         xs: &[f64],
         cand: &[f64],
-        at_cand: Option<&[Isometry3<f64>]>,
+        at_cand: Option<&[JointValue]>,
     ) {
         for joint in &chain.joints {
             if let Some(d) = joint.q_index {
                 // bit for bit: -0.0 == 0.0 but their motions' zeros differ in sign
-                let same = |v: f64| v.to_bits() == xs[d].to_bits();
+                let same = |v: &JointValue| v.q.to_bits() == xs[d].to_bits();
                 let at_xs = match self.values[d] {
-                    [x, _] if same(x) => self.motions[d][0],
-                    [_, c] if same(c) => self.motions[d][1],
-                    _ => joint.motion(xs[d]),
+                    [x, _] if same(&x) => x,
+                    [_, c] if same(&c) => c,
+                    _ => JointValue::new(xs[d]),
                 };
-                let at_cand = at_cand.map_or_else(|| joint.motion(cand[d]), |m| m[d]);
-                self.motions[d] = [at_xs, at_cand];
-                self.values[d] = [xs[d], cand[d]];
+                let at_cand = at_cand.map_or_else(|| JointValue::new(cand[d]), |v| v[d]);
+                self.values[d] = [at_xs, at_cand];
             }
         }
         self.stamp = self.stamp.wrapping_add(1);
@@ -151,10 +148,10 @@ impl SubsetMemo {
         };
         for l in top + 1..=k {
             let joint = &chain.joints[l - 1];
-            let motion = joint
+            let value = joint
                 .q_index
-                .map(|d| &self.motions[d][usize::from(mask & (1 << d) != 0)]);
-            p = chain.place(&p, joint, motion);
+                .map(|d| &self.values[d][usize::from(mask & (1 << d) != 0)]);
+            p = chain.place(&p, joint, value);
             self.poses[l][key(l)] = (self.stamp, p);
         }
         p

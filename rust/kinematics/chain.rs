@@ -82,23 +82,40 @@ impl ChainJoint {
     /// continuous) or a translation along (prismatic) its unit axis.
     #[inline]
     pub fn motion(&self, q: f64) -> Isometry3<f64> {
-        let (sin, cos) = libm::sincos(0.5 * q);
-        self.motion_of(q, sin, cos)
+        self.motion_of(&JointValue::new(q))
     }
 
-    /// [`Self::motion`] given `sin(q/2)` and `cos(q/2)`.
+    /// [`Self::motion`] at `v`.
     #[inline(always)]
-    fn motion_of(&self, q: f64, sin: f64, cos: f64) -> Isometry3<f64> {
+    fn motion_of(&self, v: &JointValue) -> Isometry3<f64> {
         match self.kind {
             JointKind::Prismatic => {
-                Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
+                Isometry3::translation(self.axis.x * v.q, self.axis.y * v.q, self.axis.z * v.q)
             }
             // `axis` is a unit vector (normalised at load)
             _ => Isometry3::from_parts(
                 Translation3::identity(),
-                from_half_angle(&self.axis, sin, cos),
+                from_half_angle(&self.axis, v.sin, v.cos),
             ),
         }
+    }
+}
+
+/// A movable joint's value `q` with the sine and cosine of `q/2`: all its
+/// motion is made of (the rotation's quaternion is `(axis sin, cos)`), in
+/// three numbers where the motion's isometry takes seven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointValue {
+    pub q: f64,
+    pub sin: f64,
+    pub cos: f64,
+}
+
+impl JointValue {
+    /// The value `q`, with its half angle's sine and cosine from `libm`.
+    pub fn new(q: f64) -> Self {
+        let (sin, cos) = libm::sincos(0.5 * q);
+        Self { q, sin, cos }
     }
 }
 
@@ -123,9 +140,15 @@ pub fn about_axis(
     m: &UnitQuaternion<f64>,
     k: usize,
 ) -> UnitQuaternion<f64> {
-    let (p, m) = (p.as_ref(), m.as_ref());
+    let m = m.as_ref();
+    about_axis_by(p, m[k], m[3], k)
+}
+
+/// [`about_axis`] given `m`'s components `m[k]` and `m[3]` (its others are zero).
+#[inline(always)]
+fn about_axis_by(p: &UnitQuaternion<f64>, mk: f64, m3: f64, k: usize) -> UnitQuaternion<f64> {
+    let p = p.as_ref();
     let (p0, p1, p2, p3) = (p[0], p[1], p[2], p[3]);
-    let (mk, m3) = (m[k], m[3]);
     let [x, y, z, w] = match k {
         0 => [
             p3 * mk + p0 * m3,
@@ -255,25 +278,25 @@ impl Chain {
 
     /// [`Self::link_poses_into`] that also keeps each movable joint's
     /// motion at `q` (`motions.len() == dof()`).
-    pub fn link_poses_and_motions_into(
+    pub fn link_poses_and_values_into(
         &self,
         q: &[f64],
         poses: &mut [Isometry3<f64>],
-        motions: &mut [Isometry3<f64>],
+        values: &mut [JointValue],
     ) {
-        self.poses_with(q, poses, |d, m| motions[d] = *m);
+        self.poses_with(q, poses, |d, v| values[d] = *v);
     }
 
-    /// Forward kinematics, handing each movable joint's motion to `keep`.
+    /// Forward kinematics, handing each movable joint's value to `keep`.
     /// The half angles' sines and cosines of the first [`GROUPED`] joints
     /// are taken four at a time first ([`libm4::sincos`]), the same bits as
-    /// [`ChainJoint::motion`]'s.
+    /// [`JointValue::new`]'s.
     #[inline(always)]
     fn poses_with(
         &self,
         q: &[f64],
         poses: &mut [Isometry3<f64>],
-        mut keep: impl FnMut(usize, &Isometry3<f64>),
+        mut keep: impl FnMut(usize, &JointValue),
     ) {
         let (mut sin, mut cos) = ([0.0; GROUPED], [0.0; GROUPED]);
         let grouped = q.len().min(GROUPED);
@@ -285,22 +308,26 @@ impl Chain {
         }
         poses[0] = Isometry3::identity();
         for (j, joint) in self.joints.iter().enumerate() {
-            let motion = joint.q_index.map(|d| {
-                let m = if d < GROUPED {
-                    joint.motion_of(q[d], sin[d], cos[d])
+            let value = joint.q_index.map(|d| {
+                let v = if d < GROUPED {
+                    JointValue {
+                        q: q[d],
+                        sin: sin[d],
+                        cos: cos[d],
+                    }
                 } else {
-                    joint.motion(q[d])
+                    JointValue::new(q[d])
                 };
-                keep(d, &m);
-                m
+                keep(d, &v);
+                v
             });
-            poses[j + 1] = self.place(&poses[j], joint, motion.as_ref());
+            poses[j + 1] = self.place(&poses[j], joint, value.as_ref());
         }
     }
 
     /// The pose of `joint`'s child link from its parent's pose and the joint's
-    /// motion at its value (None for a fixed joint): `parent * origin * motion`,
-    /// leaving out the products by the identity parts of `origin` and of a
+    /// value (None for a fixed joint): `parent * origin * motion`, leaving
+    /// out the products by the identity parts of `origin` and of a
     /// rotation's motion (its zero translation) and [`about_axis`]'s zero
     /// terms. Each term left out is a product with an exact 0 or 1, so the
     /// numbers are the full product's (up to the sign of an exact zero).
@@ -309,7 +336,7 @@ impl Chain {
         &self,
         parent: &Isometry3<f64>,
         joint: &ChainJoint,
-        motion: Option<&Isometry3<f64>>,
+        value: Option<&JointValue>,
     ) -> Isometry3<f64> {
         let pose = match joint.origin_kind {
             OriginKind::Identity => *parent,
@@ -321,12 +348,14 @@ impl Chain {
             ),
             OriginKind::General => parent * joint.origin,
         };
-        match (motion, joint.axis_index) {
+        match (value, joint.axis_index) {
             (None, _) => pose,
-            (Some(m), Some(k)) => {
-                Isometry3::from_parts(pose.translation, about_axis(&pose.rotation, &m.rotation, k))
-            }
-            (Some(m), None) => pose * m,
+            // the motion's quaternion (axis sin, cos) about coordinate axis k
+            (Some(v), Some(k)) => Isometry3::from_parts(
+                pose.translation,
+                about_axis_by(&pose.rotation, joint.axis[k] * v.sin, v.cos, k),
+            ),
+            (Some(v), None) => pose * joint.motion_of(v),
         }
     }
 
@@ -427,10 +456,12 @@ pub(crate) mod tests {
                     (OriginKind::Translation, Some(k))
                 );
                 let parent = Isometry3::from_parts(Translation3::from(-t), p);
-                let motion = joint.motion(q);
-                let full = parent * joint.origin * motion;
+                let full = parent * joint.origin * joint.motion(q);
                 // == on floats: equal numbers, a zero's sign aside
-                assert_eq!(hoap3().place(&parent, &joint, Some(&motion)), full);
+                assert_eq!(
+                    hoap3().place(&parent, &joint, Some(&JointValue::new(q))),
+                    full
+                );
             }
         }
         let tilted = ChainJoint::new(

@@ -14,8 +14,8 @@ mod rotation;
 mod urdf;
 
 pub use chain::{
-    about_axis, axis_of, AttachedLink, Chain, ChainJoint, ChainLink, JointKind, LinkCollision,
-    OriginKind, Primitive, MIN_SIZE,
+    about_axis, axis_of, AttachedLink, Chain, ChainJoint, ChainLink, JointKind, JointValue,
+    LinkCollision, OriginKind, Primitive, MIN_SIZE,
 };
 pub use ik::{IkOptions, IkResult, PostureOptions};
 pub use pose_ik::{PoseIkResult, PoseOptions};
