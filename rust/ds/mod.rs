@@ -447,20 +447,23 @@ impl DynamicalSystem {
                     *o = l;
                 }
             }
+            // every slice of length s: the loop's indices need no checks
+            let (lower, upper) = (&self.limits.lower[..s], &self.limits.upper[..s]);
+            let (xs, vs, limit) = (&ws.xs[..s], &ws.vs[..s], &ws.limit[..s]);
+            let (cand, goal) = (&mut ws.cand[..s], &goal[..s]);
             for i in 0..s {
-                let (lo, hi) = (self.limits.lower[i], self.limits.upper[i]);
                 let vd = if g == 1.0 {
                     u[i]
                 } else {
-                    let acc = alpha * (-ws.vs[i] + beta * (goal[i] - ws.xs[i])); // eq 8
-                    let v = ws.vs[i] + acc * dt; // eq 9
+                    let acc = alpha * (-vs[i] + beta * (goal[i] - xs[i])); // eq 8
+                    let v = vs[i] + acc * dt; // eq 9
                     (1.0 - g) * v + g * u[i] // eq 10
                 };
-                let mut v = ws.limit[i] * vd;
+                let mut v = limit[i] * vd;
                 if let Some(m) = &self.motion {
-                    v = m.bound(i, v, ws.vs[i], dt);
+                    v = m.bound(i, v, vs[i], dt);
                 }
-                ws.cand[i] = (ws.xs[i] + v * dt).clamp(lo, hi); // eq 12, clamped
+                cand[i] = (xs[i] + v * dt).clamp(lower[i], upper[i]); // eq 12, clamped
             }
 
             let first_moved = ws.cand.iter().zip(&ws.xs).position(|(c, x)| c != x);
