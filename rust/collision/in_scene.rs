@@ -30,8 +30,7 @@ pub struct ArmInScene<'a> {
     blocker: usize,
     /// The configuration of the last [`Obstruction::blocks`], its joints'
     /// values (with their half angles' sines and cosines) and each shape's
-    /// verdict there (unknown where the test did
-    /// not get to it).
+    /// verdict there (unknown where the test did not get to it).
     full_q: Vec<f64>,
     full_values: Vec<JointValue>,
     full: Vec<Verdict>,

@@ -277,7 +277,7 @@ impl Chain {
     }
 
     /// [`Self::link_poses_into`] that also keeps each movable joint's
-    /// motion at `q` (`motions.len() == dof()`).
+    /// value with its half angle's sine and cosine (`values.len() == dof()`).
     pub fn link_poses_and_values_into(
         &self,
         q: &[f64],
