@@ -215,6 +215,18 @@ fn episode_noise(r_cmd: &mut [f64], h: &[f64], eps: &[f64], n: usize, k: usize, 
         }
         return rows_of_four(r_cmd, h, eps, n, k);
     }
+    rows_one_joint_at_a_time(r_cmd, h, eps, n, k, s);
+}
+
+/// [`episode_noise`] for any number of joints `s`, one joint at a time.
+fn rows_one_joint_at_a_time(
+    r_cmd: &mut [f64],
+    h: &[f64],
+    eps: &[f64],
+    n: usize,
+    k: usize,
+    s: usize,
+) {
     for (row, h) in r_cmd.chunks_exact_mut(s).zip(h.chunks_exact(k)).take(n) {
         for (&hj, e) in h.iter().zip(eps.chunks_exact(s)) {
             for (r, &e) in row.iter_mut().zip(e) {
@@ -258,15 +270,9 @@ mod tests {
         let mut u =
             |len: usize| -> Vec<f64> { (0..len).map(|_| rng.random_range(-2.0..2.0)).collect() };
         let (h, eps, m) = (u(n * k), u(k * 4), u(n * 4));
-        // one joint at a time: the generic loop, as for any other number of joints
+        // one joint at a time: the loop any other number of joints takes
         let mut one = m.clone();
-        for (row, h) in one.chunks_exact_mut(4).zip(h.chunks_exact(k)) {
-            for (&hj, e) in h.iter().zip(eps.chunks_exact(4)) {
-                for (r, &e) in row.iter_mut().zip(e) {
-                    *r += hj * e;
-                }
-            }
-        }
+        rows_one_joint_at_a_time(&mut one, &h, &eps, n, k, 4);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let mut dispatched = m.clone();
         episode_noise(&mut dispatched, &h, &eps, n, k, 4);
